@@ -72,6 +72,47 @@ def test_half_edge_structure_invariants():
     assert nt == 2 * len(pts) - 2  # real + ghost triangles of a sphere-like triangulation
 
 
+def test_undo_primitives_restore_the_arrays_exactly():
+    """unflip / uninsert_in_triangle / unsplit_edge (refinement's undo of a Steiner point
+    that encroaches a subsegment) give back every slot, rotation, twin and mark."""
+    from delmesh.kernels import trimesh as tm
+
+    pts = np.random.default_rng(4).random((300, 2))
+    tri = triangulate_points(pts)
+    nt = tri.n_triangles
+    tv = np.concatenate([tri.tri_vertex[: 3 * nt], np.full(6, -2, np.int32)])
+    tw = np.concatenate([tri.twin[: 3 * nt], np.full(6, -1, np.int32)])
+    # marks on the edges (both halves alike, as the mesh keeps them), to see them moved
+    mk = np.zeros(len(tv), dtype=np.int32)
+    half = np.arange(3 * nt)
+    mk[half] = np.minimum(half, tw[half]) % 5
+    real = [t for t in range(nt) if not is_ghost(tv, t)]
+    rng = np.random.default_rng(0)
+    for t in rng.choice(real, 40, replace=False):
+        t = int(t)
+        for k in range(3):
+            e = 3 * t + k
+            if is_ghost(tv, tw[e] // 3):
+                continue
+            # flip / unflip of an interior edge (unconstrained: mark 0)
+            m = mk.copy()
+            m[e] = m[tw[e]] = 0
+            before = (tv.copy(), tw.copy(), m.copy())
+            tm.flip(tv, tw, m, e)
+            tm.unflip(tv, tw, m, e)
+            assert all((x == y).all() for x, y in zip(before, (tv, tw, m)))
+            # split_edge / unsplit_edge (the split edge may carry a mark)
+            f = int(tw[e])
+            before = (tv.copy(), tw.copy(), mk.copy())
+            tm.split_edge(tv, tw, mk, e, 300, nt, nt + 1)
+            tm.unsplit_edge(tv, tw, mk, e, f, nt, nt + 1)
+            assert all((x[: 3 * nt] == y[: 3 * nt]).all() for x, y in zip(before, (tv, tw, mk)))
+        before = (tv.copy(), tw.copy(), mk.copy())
+        tm.insert_in_triangle(tv, tw, mk, t, 300, nt, nt + 1)
+        tm.uninsert_in_triangle(tv, tw, mk, t, nt, nt + 1)
+        assert all((x[: 3 * nt] == y[: 3 * nt]).all() for x, y in zip(before, (tv, tw, mk)))
+
+
 def test_hull_is_convex_ccw_and_contains_all_points():
     pts = np.random.default_rng(11).random((500, 2))
     hull = delmesh.convex_hull(pts)

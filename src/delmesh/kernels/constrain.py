@@ -263,7 +263,7 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             stack[1] = 3 * t3
             stack[2] = 3 * t2
             stack[3] = 3 * t4
-            legalize(points, tri_vertex, twin, edge_mark, stack, 4, vertex_edge)
+            legalize(points, tri_vertex, twin, edge_mark, stack, 4, vertex_edge, False)
             if n_new >= new_vertex_segments.shape[0]:
                 grown = np.empty((2 * n_new + 16, 2), dtype=np.int64)
                 grown[:n_new] = new_vertex_segments[:n_new]

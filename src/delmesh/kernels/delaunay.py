@@ -150,16 +150,21 @@ def locate_exhaustive(points, tri_vertex, twin, n_triangles, px, py):
 
 
 @helper
-def legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge):
+def legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge, log_flips):
     """Lawson's flips: pop half-edges opposite the new vertex and flip illegal ones.
 
     ``stack[:n_stack]`` holds half-edges whose triangle's apex is the new vertex p.
     Constrained edges (edge_mark != 0) are never flipped. If ``vertex_edge`` is not
-    empty it is kept valid (one outgoing half-edge per vertex) through the flips.
-    Returns a half-edge of a real triangle incident to p (the next walk's start).
+    empty it is kept valid (one outgoing half-edge per vertex) through the flips. With
+    ``log_flips`` the flipped half-edges are recorded from the end of ``stack`` down
+    (``stack[-1]`` first), so that the caller can undo the insertion with ``unflip``;
+    the stack must then hold 3 entries per flip, plus the initial ones.
+    Returns (a half-edge of a real triangle incident to p, the next walk's start;
+    the number of flips logged).
     """
     track = vertex_edge.shape[0] > 0
     last_real = -1
+    n_log = 0
     while n_stack > 0:
         n_stack -= 1
         e = stack[n_stack]
@@ -190,12 +195,15 @@ def legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge):
             flip(tri_vertex, twin, edge_mark, e)
             if track:
                 set_vertex_edges_after_flip(tri_vertex, vertex_edge, e, f)
+            if log_flips:
+                n_log += 1
+                stack[stack.shape[0] - n_log] = e
             stack[n_stack] = e
             stack[n_stack + 1] = prev_edge(f)
             n_stack += 2
         elif a >= 0 and b >= 0:
             last_real = e
-    return last_real
+    return last_real, n_log
 
 
 @kernel
@@ -279,7 +287,7 @@ def triangulate_sorted(points):
             stack[2] = 3 * n_tri
             stack[3] = 3 * (n_tri + 1)
             n_tri += 2
-            last = legalize(points, tri_vertex, twin, edge_mark, stack, 4, no_tracking)
+            last, _ = legalize(points, tri_vertex, twin, edge_mark, stack, 4, no_tracking, False)
         else:  # IN_TRIANGLE or IN_GHOST
             # A ghost splits like any triangle: the piece holding its hull edge is real.
             t = e // 3
@@ -288,7 +296,7 @@ def triangulate_sorted(points):
             stack[1] = 3 * n_tri
             stack[2] = 3 * (n_tri + 1)
             n_tri += 2
-            last = legalize(points, tri_vertex, twin, edge_mark, stack, 3, no_tracking)
+            last, _ = legalize(points, tri_vertex, twin, edge_mark, stack, 3, no_tracking, False)
         if last >= 0:
             start = last // 3
     return tri_vertex, twin, edge_mark, n_tri, duplicate_of, 0

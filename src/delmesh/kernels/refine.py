@@ -35,14 +35,19 @@ import numpy as np
 from ._config import helper, kernel
 from .constrain import find_edge
 from .delaunay import legalize
-from .predicates import incircle, orient2d
+from .predicates import orient2d
 from .trimesh import (
     allocate,
     insert_in_triangle,
     is_ghost,
     next_edge,
     prev_edge,
+    set_vertex_edge,
+    set_vertex_edges_after_flip,
     split_edge,
+    uninsert_in_triangle,
+    unflip,
+    unsplit_edge,
 )
 
 DONE = 0
@@ -343,52 +348,47 @@ def _walk_to(points, tri_vertex, twin, edge_mark, t, px, py):
 
 
 @helper
-def _encroached_in_cavity(points, tri_vertex, twin, edge_mark, state, t0, px, py, out, scratch, lens):
-    """Subsegments on the boundary of the insertion cavity of (px, py) that the point
-    would encroach. The cavity: live triangles reachable from t0 across unconstrained
-    edges whose circumcircle strictly contains the point. Writes half-edges into ``out``
-    and returns their count."""
-    n_out = 0
-    n_stack = 0
-    n_seen = 0
-    scratch[n_stack] = t0
-    n_stack += 1
-    seen = scratch[scratch.shape[0] // 2:]
-    seen[n_seen] = t0
-    n_seen += 1
-    while n_stack > 0:
-        n_stack -= 1
-        t = scratch[n_stack]
-        for k in range(3):
-            e = 3 * t + k
-            u = tri_vertex[e]
-            v = tri_vertex[next_edge(e)]
-            if edge_mark[e] != 0:
-                if _encroaches(points[u, 0], points[u, 1], points[v, 0], points[v, 1], px, py, lens) and n_out < out.shape[0]:
-                    out[n_out] = e
-                    n_out += 1
-                continue
-            s = twin[e] // 3
-            if state[s] != LIVE or is_ghost(tri_vertex, s):
-                continue
-            already = False
-            for i in range(n_seen):
-                if seen[i] == s:
-                    already = True
-                    break
-            if already:
-                continue
-            a = tri_vertex[3 * s]
-            b = tri_vertex[3 * s + 1]
-            c = tri_vertex[3 * s + 2]
-            if incircle(points[a, 0], points[a, 1], points[b, 0], points[b, 1],
-                        points[c, 0], points[c, 1], px, py) > 0.0:
-                if n_seen < seen.shape[0] and n_stack < scratch.shape[0] // 2:
-                    seen[n_seen] = s
-                    n_seen += 1
-                    scratch[n_stack] = s
-                    n_stack += 1
-    return n_out
+def _encroached_link(points, tri_vertex, twin, edge_mark, vertex_edge, p, hits, lens):
+    """Subsegments in the link of vertex p (the boundary of its insertion cavity) that p
+    encroaches: up to hits.shape[0] rows (u, v) written to ``hits``; returns the count."""
+    px = points[p, 0]
+    py = points[p, 1]
+    start = vertex_edge[p]
+    e = start
+    n_hits = 0
+    for _ in range(tri_vertex.shape[0]):
+        opposite = next_edge(e)  # e leaves p; the edge of its triangle across from p
+        if edge_mark[opposite] != 0 and n_hits < hits.shape[0]:
+            u = tri_vertex[opposite]
+            v = tri_vertex[next_edge(opposite)]
+            if _encroaches(points[u, 0], points[u, 1], points[v, 0], points[v, 1], px, py, lens):
+                hits[n_hits, 0] = u
+                hits[n_hits, 1] = v
+                n_hits += 1
+        e = twin[prev_edge(e)]
+        if e == start:
+            break
+    return n_hits
+
+
+@helper
+def _undo_insertion(tri_vertex, twin, edge_mark, vertex_edge, stack, n_log, in_triangle, t, e, f, n_tri):
+    """Take out the vertex just inserted: undo the n_log flips logged at the end of
+    ``stack`` (the last first), then the split of triangle t (in_triangle) or of the edge
+    e with old twin f, whose new triangles are n_tri and n_tri + 1. Every slot gets back
+    its old contents, so queued entries stay valid; vertex_edge is repaired."""
+    top = stack.shape[0]
+    for k in range(n_log, 0, -1):
+        h = stack[top - k]
+        unflip(tri_vertex, twin, edge_mark, h)
+        set_vertex_edges_after_flip(tri_vertex, vertex_edge, h, twin[h])
+    if in_triangle:
+        uninsert_in_triangle(tri_vertex, twin, edge_mark, t, n_tri, n_tri + 1)
+        for h in range(3 * t, 3 * t + 3):
+            set_vertex_edge(tri_vertex, vertex_edge, h)
+    else:
+        unsplit_edge(tri_vertex, twin, edge_mark, e, f, n_tri, n_tri + 1)
+        set_vertex_edges_after_flip(tri_vertex, vertex_edge, e, f)
 
 
 @kernel
@@ -431,12 +431,10 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
             vertex_edge[v] = e
     # queues: bad triangles as (t, a, b, c) to detect stale entries; subsegments as (u, v)
     entries, meta = _queue_new(n_tri)
-    enc = np.empty((64, 2), dtype=np.int64)
+    enc = np.empty((4 * ROOM, 2), dtype=np.int64)
     n_enc = 0
-    stack = np.empty(max(64, 2 * n_tri + 16), dtype=np.int64)
-    cavity_out = np.empty(16, dtype=np.int64)
-    cavity_scratch = np.empty(512, dtype=np.int64)
-    n_steiner = 0
+    stack = np.empty(4 * n_tri + 64, dtype=np.int64)
+    hits = np.empty((16, 2), dtype=np.int64)  # encroached subsegments of one Steiner point
     has_quality = min_angle > 0.0
     lens = math.cos(2.0 * math.radians(min_angle)) if has_quality and not conforming else 0.0
     # Encroachment matters for the angle guarantee (-q) and for -D; with area bounds
@@ -456,30 +454,176 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
                 enc[n_enc, 0] = u
                 enc[n_enc, 1] = v
                 n_enc += 1
+    entries = _queue_reserve(entries, meta, n_tri)
     for t in range(n_tri):
         if state[t] == LIVE:
-            entries = _queue_reserve(entries, meta, 1)
             _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, t, sin2, max_area,
                                     use_local_area, entries, meta, size_field, size_box,
                                     vertex_segment, seg_ends, corner_angle, n_input)
 
     if max_steiner >= 0:
         budget = max_steiner
-    rounds = 0
+    counters = np.zeros(N_COUNTERS, dtype=np.int64)
+    counters[C_POINTS] = n_points
+    counters[C_TRI] = n_tri
+    counters[C_ENC] = n_enc
+    counters[C_PENDING] = -1
+    # The loop runs in a helper that never allocates (so it carries no reference counts:
+    # as a loop in this function, the arrays that may be replaced when they grow cost 40
+    # atomic increments and decrements per Steiner point). It returns NEED_ROOM before an
+    # insertion that would not fit; the arrays grow here and it resumes.
+    while True:
+        status = _refine_loop(
+            points, attrs, n_input, tri_vertex, twin, edge_mark, state, region, max_area_of,
+            vertex_edge, vertex_segment, entries, meta, enc, stack, hits,
+            seg_ends, corner_angle, sin2, off, lens, has_quality, check_segments, max_area,
+            use_local_area, max_steiner, no_steiner, budget, size_field, size_box, progress, counters)
+        if status != NEED_ROOM:
+            break
+        n_points = counters[C_POINTS]
+        n_tri = counters[C_TRI]
+        n_enc = counters[C_ENC]
+        tri_vertex, twin, edge_mark, state, region, max_area_of = _grow_tri_data(
+            tri_vertex, twin, edge_mark, state, region, max_area_of, n_tri, 2)
+        points, attrs = _grow_points(points, attrs, n_points)
+        vertex_edge = _grow_1d(vertex_edge, n_points + 1, -1)
+        vertex_segment = _grow_1d(vertex_segment, n_points + 1, -1)
+        if stack.shape[0] < 3 * (n_tri + 2) + 16:
+            stack = np.empty(4 * n_tri + 64, dtype=np.int64)
+        p = counters[C_PENDING]
+        room = ROOM
+        if p >= 0:
+            room += _degree(tri_vertex, twin, vertex_edge, p)
+        entries = _queue_reserve(entries, meta, room)
+        enc = _grow_2d(enc, n_enc + room)
+        if p >= 0:
+            # the loop stopped after inserting p, before queueing what p changed
+            counters[C_ENC] = _after_insertion(
+                points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, vertex_segment,
+                entries, meta, enc, n_enc, p, counters[C_PENDING_U], counters[C_PENDING_V],
+                counters[C_PENDING_RETRY], sin2, max_area, use_local_area, check_segments, lens,
+                size_field, size_box, seg_ends, corner_angle, n_input)
+            counters[C_PENDING] = -1
+    if meta[Q_OVERFLOW] != 0:
+        status = STOPPED  # a push found no room: cannot happen, the loop checks room first
+    return (points, attrs, counters[C_POINTS], tri_vertex, twin, edge_mark, counters[C_TRI], state, region,
+            max_area_of, counters[C_STEINER], status)
+
+
+NEED_ROOM = -1
+ROOM = 64  # queue and encroachment-list slots the loop keeps free beyond a star's degree
+# layout of the loop's counters (kept in an array so that the loop can resume)
+C_POINTS = 0
+C_TRI = 1
+C_ENC = 2
+C_STEINER = 3
+C_ROUNDS = 4
+C_PENDING = 5  # vertex inserted whose star is not examined yet (-1: none)
+C_PENDING_U = 6
+C_PENDING_V = 7
+C_PENDING_RETRY = 8
+N_COUNTERS = 9
+
+
+@helper
+def _degree(tri_vertex, twin, vertex_edge, p):
+    """Number of triangles (ghosts included) around vertex p."""
+    start = vertex_edge[p]
+    e = start
+    count = 0
+    for _ in range(tri_vertex.shape[0]):
+        count += 1
+        e = twin[prev_edge(e)]
+        if e == start:
+            break
+    return count
+
+
+@helper
+def _after_insertion(points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, vertex_segment,
+                     entries, meta, enc, n_enc, p, split_u, split_v, retry_bad, sin2, max_area,
+                     use_local_area, check_segments, lens, size_field, size_box, seg_ends, corner_angle,
+                     n_input):
+    """Queue what the new vertex p changed: the bad triangles of its star, the subsegments
+    it encroaches, for a segment split (p between split_u and split_v, split_u >= 0) the
+    two new subsegments if encroached, and the bad triangle retry_bad (>= 0) again if it
+    survived. The caller keeps room for degree(p) + ROOM entries. Returns the new n_enc."""
+    n_enc = _examine_star(
+        points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, p,
+        sin2, max_area, use_local_area, check_segments, entries, meta, enc, n_enc, lens,
+        size_field, size_box, vertex_segment, seg_ends, corner_angle, n_input)
+    if split_u >= 0:
+        for other in (split_u, split_v):
+            h = find_edge(tri_vertex, twin, vertex_edge, p, other)
+            if h < 0:
+                continue
+            g = twin[h]
+            if (state[h // 3] == LIVE and _sees_obtuse(points, p, other, tri_vertex[prev_edge(h)], lens)) or (
+                    state[g // 3] == LIVE and _sees_obtuse(points, p, other, tri_vertex[prev_edge(g)], lens)):
+                n_enc = _push_encroached(enc, n_enc, meta, p, other)
+    if retry_bad >= 0 and state[retry_bad] == LIVE:
+        # the bad triangle may have survived the split: queue it again (a stale entry is
+        # skipped when popped)
+        _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, retry_bad, sin2, max_area,
+                      use_local_area, entries, meta, size_field, size_box,
+                      vertex_segment, seg_ends, corner_angle, n_input)
+    return n_enc
+
+
+@helper
+def _push_encroached(enc, n_enc, meta, u, v):
+    """Append subsegment (u, v) to the encroached list; on no room set meta[Q_OVERFLOW]."""
+    if n_enc >= enc.shape[0]:
+        meta[Q_OVERFLOW] = 1
+        return n_enc
+    enc[n_enc, 0] = u
+    enc[n_enc, 1] = v
+    return n_enc + 1
+
+
+@helper
+def _star_fits(tri_vertex, twin, vertex_edge, p, entries, meta, enc, n_enc):
+    """True if the queues have room for everything _after_insertion may push for p."""
+    room = min(entries.shape[0] - meta[Q_USED], enc.shape[0] - n_enc)
+    if room >= 16 * ROOM:
+        return True  # no need to count: stars that large do not occur in quality meshes
+    return room >= _degree(tri_vertex, twin, vertex_edge, p) + ROOM
+
+
+@helper
+def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, region, max_area_of,
+                 vertex_edge, vertex_segment, entries, meta, enc, stack, hits,
+                 seg_ends, corner_angle, sin2, off, lens, has_quality, check_segments, max_area,
+                 use_local_area, max_steiner, no_steiner, budget, size_field, size_box, progress, counters):
+    """The refinement loop of ``refine`` on fixed arrays; returns a status, or NEED_ROOM
+    (with the state saved in ``counters``) when an array is too small for the next step."""
+    n_points = counters[C_POINTS]
+    n_tri = counters[C_TRI]
+    n_enc = counters[C_ENC]
+    n_steiner = counters[C_STEINER]
+    rounds = counters[C_ROUNDS]
+    status = DONE
     while n_enc > 0 or meta[Q_COUNT] > 0:
+        if (3 * (n_tri + 2) > tri_vertex.shape[0] or n_tri + 2 > state.shape[0] or n_tri + 2 > region.shape[0]
+                or n_tri + 2 > max_area_of.shape[0] or n_points + 1 > points.shape[0]
+                or n_points + 1 > attrs.shape[0] or n_points + 1 > vertex_edge.shape[0]
+                or n_points + 1 > vertex_segment.shape[0] or stack.shape[0] < 3 * (n_tri + 2) + 16
+                or n_enc + ROOM > enc.shape[0] or meta[Q_USED] + ROOM > entries.shape[0]):
+            status = NEED_ROOM
+            break
         rounds += 1
         if max_steiner >= 0 and n_steiner >= max_steiner:
-            return (points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, state, region,
-                    max_area_of, n_steiner, STEINER_LIMIT)
+            status = STEINER_LIMIT
+            break
         if n_steiner > budget or rounds > 20 * budget + 100000:
-            return (points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, state, region,
-                    max_area_of, n_steiner, STOPPED)
+            status = STOPPED
+            break
         if (rounds & 4095) == 0:
             # report progress; the caller may ask to stop (Ctrl-C) through the same array
             progress[0] = n_steiner
             if progress[1] != 0:
-                return (points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, state, region,
-                        max_area_of, n_steiner, INTERRUPTED)
+                status = INTERRUPTED
+                break
         split_u = -1
         split_v = -1
         retry_bad = -1
@@ -497,74 +641,59 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
                 split_u = tri_vertex[e]
                 split_v = tri_vertex[next_edge(e)]
                 retry_bad = t
+            elif code == FOUND_ON_EDGE and edge_mark[e] != 0:
+                # the Steiner point falls on a subsegment: split that instead
+                split_u = tri_vertex[e]
+                split_v = tri_vertex[next_edge(e)]
+                retry_bad = t
             elif code == FOUND_IN or code == FOUND_ON_EDGE:
+                # Insert the Steiner point; if it encroaches a subsegment on the boundary of
+                # its cavity (now the link of p), take it out again and split those instead
+                # (Ruppert). Encroachment is rare away from segments, so inserting first and
+                # undoing is cheaper than previewing every cavity.
+                p = n_points
+                points[p, 0] = px
+                points[p, 1] = py
+                tt = e // 3
+                f_old = twin[e]
+                if attrs.shape[1] > 0:
+                    _interpolate_attrs(points, attrs, tri_vertex, tt, p)
+                if code == FOUND_IN:
+                    _insert_point(tri_vertex, twin, edge_mark, state, region, max_area_of,
+                                  vertex_edge, tt, p, n_tri)
+                    stack[0] = 3 * tt
+                    stack[1] = 3 * n_tri
+                    stack[2] = 3 * (n_tri + 1)
+                    n_stack = 3
+                else:
+                    n_stack = _split_point(tri_vertex, twin, edge_mark, state, region, max_area_of,
+                                           vertex_edge, e, p, n_tri, stack)
+                _, n_log = legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge, check_segments)
                 n_hit = 0
                 if check_segments:
-                    n_hit = _encroached_in_cavity(points, tri_vertex, twin, edge_mark, state, e // 3, px, py,
-                                                  cavity_out, cavity_scratch, lens)
-                if code == FOUND_ON_EDGE and edge_mark[e] != 0:
-                    cavity_out[0] = e
-                    n_hit = max(n_hit, 1)
+                    n_hit = _encroached_link(points, tri_vertex, twin, edge_mark, vertex_edge, p, hits, lens)
                 if n_hit > 0:
-                    # split the encroached subsegments first (the first now, others queued)
+                    _undo_insertion(tri_vertex, twin, edge_mark, vertex_edge, stack, n_log, code == FOUND_IN,
+                                    tt, e, f_old, n_tri)
+                    vertex_edge[p] = -1
+                    # split the encroached subsegments (the first now, the others queued)
                     for i in range(1, n_hit):
-                        h = cavity_out[i]
-                        enc = _grow_2d(enc, n_enc)
-                        enc[n_enc, 0] = tri_vertex[h]
-                        enc[n_enc, 1] = tri_vertex[next_edge(h)]
-                        n_enc += 1
-                    h = cavity_out[0]
-                    split_u = tri_vertex[h]
-                    split_v = tri_vertex[next_edge(h)]
+                        n_enc = _push_encroached(enc, n_enc, meta, hits[i, 0], hits[i, 1])
+                    split_u = hits[0, 0]
+                    split_v = hits[0, 1]
                     retry_bad = t
                 else:
-                    # insert the Steiner point
-                    # (growth checks inline: a call passing arrays costs more than the test)
-                    if 3 * (n_tri + 2) > tri_vertex.shape[0] or n_tri + 2 > state.shape[0]:
-                        tri_vertex, twin, edge_mark, state, region, max_area_of = _grow_tri_data(
-                            tri_vertex, twin, edge_mark, state, region, max_area_of, n_tri, 2)
-                    if n_points >= points.shape[0]:
-                        points, attrs = _grow_points(points, attrs, n_points)
-                    if n_points >= vertex_edge.shape[0]:
-                        vertex_edge = _grow_1d(vertex_edge, n_points, -1)
-                    p = n_points
-                    points[p, 0] = px
-                    points[p, 1] = py
                     n_points += 1
                     n_steiner += 1
-                    tt = e // 3
-                    if stack.shape[0] < 2 * (n_tri + 2) + 16:  # room for this insertion's flips
-                        stack = np.empty(4 * n_tri + 64, dtype=np.int64)
-                    if attrs.shape[1] > 0:
-                        _interpolate_attrs(points, attrs, tri_vertex, tt, p)
-                    if code == FOUND_IN:
-                        _insert_point(tri_vertex, twin, edge_mark, state, region, max_area_of,
-                                      vertex_edge, tt, p, n_tri)
-                        stack[0] = 3 * tt
-                        stack[1] = 3 * n_tri
-                        stack[2] = 3 * (n_tri + 1)
-                        n_stack = 3
-                    else:
-                        n_stack = _split_point(tri_vertex, twin, edge_mark, state, region, max_area_of,
-                                               vertex_edge, e, p, n_tri, stack)
                     n_tri += 2
-                    legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge)
-                    # room for the star's pushes (no allocation inside), repeated if it overflows
-                    while True:
-                        if meta[Q_USED] + 256 > entries.shape[0]:
-                            entries = _queue_reserve(entries, meta, 256)
-                        if n_enc + 256 > enc.shape[0]:
-                            enc = _grow_2d(enc, n_enc + 256)
-                        meta[Q_OVERFLOW] = 0
-                        n_star = _examine_star(
-                        points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, p,
-                        sin2, max_area, use_local_area, check_segments, entries, meta, enc, n_enc, lens,
-                        size_field, size_box, vertex_segment, seg_ends, corner_angle, n_input)
-                        if meta[Q_OVERFLOW] == 0:
-                            n_enc = n_star
-                            break
-                        entries = _queue_reserve(entries, meta, entries.shape[0])
-                        enc = _grow_2d(enc, 2 * enc.shape[0])
+                    if not _star_fits(tri_vertex, twin, vertex_edge, p, entries, meta, enc, n_enc):
+                        _save_pending(counters, p, -1, -1, -1)
+                        status = NEED_ROOM
+                        break
+                    n_enc = _after_insertion(
+                        points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, vertex_segment,
+                        entries, meta, enc, n_enc, p, -1, -1, -1, sin2, max_area, use_local_area,
+                        check_segments, lens, size_field, size_box, seg_ends, corner_angle, n_input)
                     continue
             else:
                 continue  # the point coincides with a vertex, or the walk failed: give up on t
@@ -589,13 +718,6 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
         seg_id = edge_mark[e]
         px, py = _segment_split_point(points, split_u, split_v, seg_ends[seg_id, 0], seg_ends[seg_id, 1],
                                       corner_angle, n_input)
-        if 3 * (n_tri + 2) > tri_vertex.shape[0] or n_tri + 2 > state.shape[0]:
-            tri_vertex, twin, edge_mark, state, region, max_area_of = _grow_tri_data(
-                tri_vertex, twin, edge_mark, state, region, max_area_of, n_tri, 2)
-        if n_points >= points.shape[0]:
-            points, attrs = _grow_points(points, attrs, n_points)
-        if n_points >= vertex_edge.shape[0]:
-            vertex_edge = _grow_1d(vertex_edge, n_points, -1)
         p = n_points
         points[p, 0] = px
         points[p, 1] = py
@@ -604,55 +726,37 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
             continue
         n_points += 1
         n_steiner += 1
-        vertex_segment = _grow_1d(vertex_segment, p, -1)
         vertex_segment[p] = seg_id
         s = math.sqrt(((px - points[split_u, 0]) ** 2 + (py - points[split_u, 1]) ** 2) /
                       max(((points[split_v, 0] - points[split_u, 0]) ** 2 + (points[split_v, 1] - points[split_u, 1]) ** 2), 1e-300))
         for k in range(attrs.shape[1]):
             attrs[p, k] = (1.0 - s) * attrs[split_u, k] + s * attrs[split_v, k]
-        if stack.shape[0] < 2 * (n_tri + 2) + 16:  # room for this split's flips
-            stack = np.empty(4 * n_tri + 64, dtype=np.int64)
         n_stack = _split_point(tri_vertex, twin, edge_mark, state, region, max_area_of,
                                vertex_edge, e, p, n_tri, stack)
         n_tri += 2
-        legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge)
-        # room for the star's pushes (no allocation inside), repeated if it overflows
-        while True:
-            if meta[Q_USED] + 256 > entries.shape[0]:
-                entries = _queue_reserve(entries, meta, 256)
-            if n_enc + 256 > enc.shape[0]:
-                enc = _grow_2d(enc, n_enc + 256)
-            meta[Q_OVERFLOW] = 0
-            n_star = _examine_star(
-            points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, p,
-            sin2, max_area, use_local_area, check_segments, entries, meta, enc, n_enc, lens,
-                        size_field, size_box, vertex_segment, seg_ends, corner_angle, n_input)
-            if meta[Q_OVERFLOW] == 0:
-                n_enc = n_star
-                break
-            entries = _queue_reserve(entries, meta, entries.shape[0])
-            enc = _grow_2d(enc, 2 * enc.shape[0])
-        # the two new subsegments may be encroached by existing vertices
-        for other in (split_u, split_v):
-            h = find_edge(tri_vertex, twin, vertex_edge, p, other)
-            if h < 0:
-                continue
-            g = twin[h]
-            if (state[h // 3] == LIVE and _sees_obtuse(points, p, other, tri_vertex[prev_edge(h)], lens)) or (
-                    state[g // 3] == LIVE and _sees_obtuse(points, p, other, tri_vertex[prev_edge(g)], lens)):
-                enc = _grow_2d(enc, n_enc)
-                enc[n_enc, 0] = p
-                enc[n_enc, 1] = other
-                n_enc += 1
-        if retry_bad >= 0 and state[retry_bad] == LIVE:
-            # the bad triangle may have survived the split: queue it again (a stale
-            # entry is skipped when popped)
-            entries = _queue_reserve(entries, meta, 1)
-            _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, retry_bad, sin2, max_area,
-                                    use_local_area, entries, meta, size_field, size_box,
-                                    vertex_segment, seg_ends, corner_angle, n_input)
-    return (points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, state, region,
-            max_area_of, n_steiner, DONE)
+        legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge, False)
+        if not _star_fits(tri_vertex, twin, vertex_edge, p, entries, meta, enc, n_enc):
+            _save_pending(counters, p, split_u, split_v, retry_bad)
+            status = NEED_ROOM
+            break
+        n_enc = _after_insertion(
+            points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, vertex_segment,
+            entries, meta, enc, n_enc, p, split_u, split_v, retry_bad, sin2, max_area, use_local_area,
+            check_segments, lens, size_field, size_box, seg_ends, corner_angle, n_input)
+    counters[C_POINTS] = n_points
+    counters[C_TRI] = n_tri
+    counters[C_ENC] = n_enc
+    counters[C_STEINER] = n_steiner
+    counters[C_ROUNDS] = rounds
+    return status
+
+
+@helper
+def _save_pending(counters, p, split_u, split_v, retry_bad):
+    counters[C_PENDING] = p
+    counters[C_PENDING_U] = split_u
+    counters[C_PENDING_V] = split_v
+    counters[C_PENDING_RETRY] = retry_bad
 
 
 @helper

@@ -143,20 +143,47 @@ def flip(tri_vertex, twin, edge_mark, e):
 
 
 @helper
+def unflip(tri_vertex, twin, edge_mark, e):
+    """Undo ``flip(e)`` exactly (same slots, same rotations), given the state it left.
+
+    After the flip the new diagonal is next_edge(e) with twin next_edge(f), f the old
+    twin of e; the unconstrained old diagonal gets mark 0 back.
+    """
+    e_next = next_edge(e)
+    f_next = twin[e_next]
+    f = prev_edge(f_next)
+    a = tri_vertex[e]
+    b = tri_vertex[f]
+    outer_f_next = twin[e]
+    outer_e_next = twin[f]
+    mark_f_next = edge_mark[e]
+    mark_e_next = edge_mark[f]
+    tri_vertex[e_next] = b
+    tri_vertex[f_next] = a
+    link(twin, e, f)
+    link(twin, e_next, outer_e_next)
+    link(twin, f_next, outer_f_next)
+    edge_mark[e] = 0
+    edge_mark[f] = 0
+    edge_mark[e_next] = mark_e_next
+    edge_mark[f_next] = mark_f_next
+
+
+@helper
 def set_vertex_edges_after_flip(tri_vertex, vertex_edge, e, f):
     """Keep ``vertex_edge`` (one outgoing half-edge per vertex) valid after ``flip(e)``.
 
     f is the old twin of e. After the flip e, f and their predecessors leave the four
     vertices of the quadrilateral (see the picture above).
     """
-    _set_vertex_edge(tri_vertex, vertex_edge, e)
-    _set_vertex_edge(tri_vertex, vertex_edge, f)
-    _set_vertex_edge(tri_vertex, vertex_edge, prev_edge(e))
-    _set_vertex_edge(tri_vertex, vertex_edge, prev_edge(f))
+    set_vertex_edge(tri_vertex, vertex_edge, e)
+    set_vertex_edge(tri_vertex, vertex_edge, f)
+    set_vertex_edge(tri_vertex, vertex_edge, prev_edge(e))
+    set_vertex_edge(tri_vertex, vertex_edge, prev_edge(f))
 
 
 @helper
-def _set_vertex_edge(tri_vertex, vertex_edge, h):
+def set_vertex_edge(tri_vertex, vertex_edge, h):
     v = tri_vertex[h]
     if v >= 0:  # the vertex at infinity has no entry
         vertex_edge[v] = h
@@ -251,6 +278,54 @@ def split_edge(tri_vertex, twin, edge_mark, e, p, t3, t4):
     edge_mark[e3 + 1] = 0
     edge_mark[e2 + 2] = 0
     edge_mark[e4 + 1] = 0
+
+
+@helper
+def uninsert_in_triangle(tri_vertex, twin, edge_mark, t, t1, t2):
+    """Undo ``insert_in_triangle(t, p, t1, t2)`` (with every flip since undone): t gets
+    back (a, b, c), its outer twins and marks; the slots t1, t2 are free again."""
+    e0 = 3 * t
+    f0 = 3 * t1
+    g0 = 3 * t2
+    tri_vertex[e0 + 2] = tri_vertex[f0 + 1]
+    link(twin, e0 + 1, twin[f0])
+    link(twin, e0 + 2, twin[g0])
+    edge_mark[e0 + 1] = edge_mark[f0]
+    edge_mark[e0 + 2] = edge_mark[g0]
+
+
+@helper
+def unsplit_edge(tri_vertex, twin, edge_mark, e, f, t3, t4):
+    """Undo ``split_edge(e, p, t3, t4)`` (with every flip since undone); f is the old twin
+    of e. Both triangles get back their vertices in their old rotation; t3, t4 are free."""
+    e1 = 3 * (e // 3)
+    e2 = 3 * (f // 3)
+    e3 = 3 * t3
+    e4 = 3 * t4
+    c = tri_vertex[e1]
+    a = tri_vertex[e1 + 1]
+    b = tri_vertex[e3]
+    d = tri_vertex[e2]
+    out_ca, out_bc, out_db, out_ad = twin[e1], twin[e3], twin[e2], twin[e4]
+    mark_ca, mark_bc, mark_db, mark_ad = edge_mark[e1], edge_mark[e3], edge_mark[e2], edge_mark[e4]
+    mark = edge_mark[e1 + 1]
+    tri_vertex[e] = a
+    tri_vertex[next_edge(e)] = b
+    tri_vertex[prev_edge(e)] = c
+    tri_vertex[f] = b
+    tri_vertex[next_edge(f)] = a
+    tri_vertex[prev_edge(f)] = d
+    link(twin, e, f)
+    link(twin, next_edge(e), out_bc)
+    link(twin, prev_edge(e), out_ca)
+    link(twin, next_edge(f), out_ad)
+    link(twin, prev_edge(f), out_db)
+    edge_mark[e] = mark
+    edge_mark[f] = mark
+    edge_mark[next_edge(e)] = mark_bc
+    edge_mark[prev_edge(e)] = mark_ca
+    edge_mark[next_edge(f)] = mark_ad
+    edge_mark[prev_edge(f)] = mark_db
 
 
 @kernel
