@@ -130,18 +130,9 @@ class Refinement:
 
 def _mark_hull_segments(tv, tw, mk, n_tri, segs, seg_markers):
     """Give every unconstrained hull edge a new segment id; returns the extended segments."""
-    tri = tv[: 3 * n_tri].reshape(-1, 3)
-    ghost = (tri < 0).any(axis=1)
-    e = np.arange(3 * n_tri)
-    nxt = np.where(e % 3 == 2, e - 2, e + 1)
-    hull = ghost[e // 3] & (tv[e] >= 0) & (tv[nxt] >= 0) & (mk[e] == 0)
-    ghost_side = np.flatnonzero(hull)
-    if len(ghost_side) == 0:
+    new = _carve.constrain_hull(tv, tw, mk, n_tri, len(segs) + 1)
+    if len(new) == 0:
         return segs, seg_markers
-    ids = len(segs) + 1 + np.arange(len(ghost_side))
-    mk[ghost_side] = ids
-    mk[tw[ghost_side]] = ids
-    new = np.column_stack([tv[nxt[ghost_side]], tv[ghost_side]])
     return np.vstack([segs, new]), np.concatenate([seg_markers, np.zeros(len(new), np.int64)])
 
 
@@ -150,20 +141,13 @@ def _steiner_budget(points, tv, n_tri, live, region_area, refinement) -> int:
     with an error instead of running away: the triangles the area bounds imply (x8),
     plus 200 per vertex for quality refinement (grading towards small features); and
     the number of vertices the area bounds lead one to expect (for preallocation)."""
-    tri = tv[: 3 * n_tri].reshape(-1, 3)
-    alive = live[:n_tri] == 1
-    p = points[tri[alive]]
-    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-                        - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0]))
-    bound = np.full(len(area), np.inf)
-    if refinement.max_area > 0:
-        bound[:] = refinement.max_area
-    if refinement.region_areas:
-        local = region_area[:n_tri][alive]
-        bound = np.where(local > 0, np.minimum(bound, local), bound)
+    from .kernels import refine as _refine
+
+    field_min = -1.0
     if refinement.size_field is not None:
-        bound = np.minimum(bound, max(float(refinement.size_field.min()), 1e-300))
-    by_area = float(np.sum(area[np.isfinite(bound)] / bound[np.isfinite(bound)]))
+        field_min = max(float(refinement.size_field.min()), 1e-300)
+    by_area = _refine.area_demand(points, tv, n_tri, live, region_area, float(refinement.max_area),
+                                  bool(refinement.region_areas), field_min)
     if 1.5 * by_area > MAX_TRIANGLES:
         raise InvalidInputError(
             f"the area bounds ask for about {1.5 * by_area:.3g} triangles, more than delmesh's "
@@ -171,6 +155,17 @@ def _steiner_budget(points, tv, n_tri, live, region_area, refinement) -> int:
     # a mesh meeting the area bounds has about 1.5 x by_area triangles, half as many vertices
     expected_vertices = len(points) + 0.8 * by_area
     return int(min(8 * by_area + 200 * (len(points) + 1000), MAX_TRIANGLES)), expected_vertices
+
+
+def _with_room(arr, more, fill=None):
+    """arr with ``more`` rows appended: uninitialised (fill None) or set to fill."""
+    if more <= 0:
+        return arr
+    out = np.empty((len(arr) + more,) + arr.shape[1:], dtype=arr.dtype)
+    out[: len(arr)] = arr
+    if fill is not None:
+        out[len(arr):] = fill
+    return out
 
 
 def _corner_angles(points, segs, n, tv, n_tri, state):
@@ -338,19 +333,18 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         live[:n_tri] = state == _carve.ALIVE
         budget, expected = _steiner_budget(points_all, tv, n_tri, live, region_area, refinement)
         # size the arrays for the expected mesh up front: growth by doubling copies
-        extra = int(min(expected, 5e7)) - len(points_all)
-        if extra > 0:
-            points_all = np.vstack([points_all, np.empty((extra, 2))])
-            attrs_int = np.vstack([attrs_int, np.zeros((extra, attrs_int.shape[1]))])
-            more_t = 2 * extra
-            tv = np.concatenate([tv, np.full(3 * more_t, -2, tv.dtype)])
-            tw = np.concatenate([tw, np.full(3 * more_t, -1, tw.dtype)])
-            mk = np.concatenate([mk, np.zeros(3 * more_t, mk.dtype)])
-            live = np.concatenate([live, np.zeros(more_t, live.dtype)])
-            region_attr = np.concatenate([region_attr, np.zeros(more_t)])
-            region_area = np.concatenate([region_area, -np.ones(more_t)])
-        region_attr = np.concatenate([region_attr, np.zeros(capacity_t - n_tri)])
-        region_area = np.concatenate([region_area, -np.ones(capacity_t - n_tri)])
+        if refinement.min_angle > 0:
+            expected = max(expected, 2.5 * len(points_all))  # random points at -q30: x2.7
+        extra = max(int(min(expected, 5e7)) - len(points_all), 0)
+        more_t = 2 * extra + capacity_t - n_tri
+        points_all = _with_room(points_all, extra)
+        attrs_int = _with_room(attrs_int, extra)
+        tv = _with_room(tv, 6 * extra)
+        tw = _with_room(tw, 6 * extra)
+        mk = _with_room(mk, 6 * extra)
+        live = _with_room(live, 2 * extra, 0)
+        region_attr = _with_room(region_attr, more_t, 0.0)
+        region_area = _with_room(region_area, more_t, -1.0)
         (points_all, attrs_int, n_points, tv, tw, mk, n_tri, live, region_attr, region_area,
          n_steiner, refine_status) = _run_with_progress(_refine.refine, progress, (
             points_all, attrs_int, n_points, n, tv, tw, mk, n_tri, live, region_attr, region_area,

@@ -10,7 +10,7 @@ import numpy as np
 
 from ._config import helper, kernel
 from .delaunay import IN_GHOST, IN_TRIANGLE, ON_EDGE, ON_VERTEX, WALK_FAILED, locate, locate_exhaustive
-from .trimesh import DEAD, is_ghost
+from .trimesh import DEAD, is_ghost, next_edge
 
 ALIVE = 1
 EXTERIOR = 0
@@ -63,6 +63,26 @@ def flood(twin, edge_mark, state, seeds, from_state, to_state):
                 queue[tail] = u
                 tail += 1
     return tail
+
+
+@kernel
+def constrain_hull(tri_vertex, twin, edge_mark, n_tri, first_id):
+    """Make every unconstrained hull edge a segment (-c, and point sets that are refined):
+    ids first_id, first_id + 1, ... in half-edge order on both halves. Returns the new
+    segments' endpoints (k, 2) int64, directed with the interior on their left."""
+    out = np.empty((n_tri, 2), dtype=np.int64)
+    k = 0
+    for e in range(3 * n_tri):
+        a = tri_vertex[e]
+        b = tri_vertex[next_edge(e)]
+        if a < 0 or b < 0 or edge_mark[e] != 0 or not is_ghost(tri_vertex, e // 3):
+            continue
+        edge_mark[e] = first_id + k
+        edge_mark[twin[e]] = first_id + k
+        out[k, 0] = b  # e is the ghost's side: the real triangle sees b -> a
+        out[k, 1] = a
+        k += 1
+    return out[:k].copy()
 
 
 @kernel

@@ -144,10 +144,13 @@ def _grow_2d(arr, index):
 
 @helper
 def _is_bad(points, a, b, c, sin2_bound, max_area, local_area, size_field, size_box):
-    """Quality test of triangle (a, b, c): (bad for angle, bad for area, sin^2 of its smallest angle).
+    """Quality test of triangle (a, b, c): (bad for angle, bad for area, k, shortest)
+    with k in 0..2 the shortest edge (0: a-b, 1: b-c, 2: c-a) and shortest its squared length.
 
     Smallest angle theta < bound iff (2 area)^2 < L1^2 L2^2 sin^2(bound), with L1, L2 the
-    two longer edges (law of sines: the shortest edge is 2 R sin(theta)).
+    two longer edges (law of sines: the shortest edge is 2 R sin(theta)); multiplied out
+    by the shortest edge's square so that no division is needed (two dependent divisions
+    were a third of this test's time).
     """
     ax = points[a, 0]
     ay = points[a, 1]
@@ -160,14 +163,19 @@ def _is_bad(points, a, b, c, sin2_bound, max_area, local_area, size_field, size_
     lca = (ax - cx) ** 2 + (ay - cy) ** 2
     cross = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
     area = 0.5 * abs(cross)
-    shortest = min(lab, lbc, lca)
-    longer_product = lab * lbc * lca / shortest if shortest > 0.0 else 0.0
-    quality = cross * cross / longer_product if longer_product > 0.0 else 0.0  # sin^2(smallest angle)
-    angle_bad = quality < sin2_bound
+    k = 0
+    shortest = lab
+    if lbc < shortest:
+        k = 1
+        shortest = lbc
+    if lca < shortest:
+        k = 2
+        shortest = lca
+    angle_bad = cross * cross * shortest < sin2_bound * (lab * lbc * lca)
     area_bad = (max_area > 0.0 and area > max_area) or (local_area > 0.0 and area > local_area)
     if not area_bad and size_field.shape[0] > 0:
         area_bad = area > _field_at(size_field, size_box, (ax + bx + cx) / 3.0, (ay + by + cy) / 3.0)
-    return angle_bad, area_bad, quality
+    return angle_bad, area_bad, k, shortest
 
 
 @helper
@@ -190,48 +198,28 @@ def _field_at(field, box, x, y):
 
 
 @helper
-def _small_input_angle(tri_vertex, edge_mark, t, points):
-    """True if the triangle's smallest angle lies between two constrained edges."""
+def _small_input_angle(edge_mark, t, k):
+    """True if the smallest angle of triangle t (its shortest edge is 3t + k) lies between
+    two constrained edges."""
+    # the smallest angle is opposite the shortest edge, between the other two
     e0 = 3 * t
-    best = -1
-    best_len = np.inf
-    for k in range(3):
-        e = e0 + k
-        a = tri_vertex[e]
-        b = tri_vertex[next_edge(e)]
-        length = (points[a, 0] - points[b, 0]) ** 2 + (points[a, 1] - points[b, 1]) ** 2
-        if length < best_len:
-            best_len = length
-            best = k
-    # the smallest angle is opposite the shortest edge: at the vertex (best + 2) % 3,
-    # between edges (best + 1) % 3 and (best + 2) % 3
-    e1 = e0 + (best + 1) % 3
-    e2 = e0 + (best + 2) % 3
-    return edge_mark[e1] != 0 and edge_mark[e2] != 0
+    return edge_mark[e0 + (k + 1) % 3] != 0 and edge_mark[e0 + (k + 2) % 3] != 0
 
 
 @helper
-def _in_segment_cluster(points, tri_vertex, t, vertex_segment, seg_ends, corner_angle, n_input, cluster_angle):
-    """True if t's shortest edge joins two vertices on different segments that meet at an
-    acute input corner X, at equal distances from X (as concentric-shell splits place
-    them). Such a skinny triangle sits inside the small angle at X; splitting it would
-    only start a cascade towards X (Shewchuk's rule for segment clusters)."""
+def _in_segment_cluster(points, tri_vertex, t, k, vertex_segment, seg_ends, corner_angle, n_input, sin2):
+    """True if t's shortest edge (3t + k) joins two vertices on different segments that
+    meet at an input corner X below the angle bound (sin^2 of it: sin2), at equal
+    distances from X (as concentric-shell splits place them). Such a skinny triangle sits inside the small angle at X; splitting it
+    would only start a cascade towards X (Shewchuk's rule for segment clusters)."""
     e0 = 3 * t
-    best = 0
-    best_len = np.inf
-    for k in range(3):
-        a = tri_vertex[e0 + k]
-        b = tri_vertex[e0 + (k + 1) % 3]
-        length = (points[a, 0] - points[b, 0]) ** 2 + (points[a, 1] - points[b, 1]) ** 2
-        if length < best_len:
-            best_len = length
-            best = k
-    u = tri_vertex[e0 + best]
-    v = tri_vertex[e0 + (best + 1) % 3]
+    u = tri_vertex[e0 + k]
+    v = tri_vertex[e0 + (k + 1) % 3]
     su = vertex_segment[u] if u < vertex_segment.shape[0] else -1
     sv = vertex_segment[v] if v < vertex_segment.shape[0] else -1
     if su <= 0 or sv <= 0 or su == sv:
         return False
+    cluster_angle = math.asin(math.sqrt(sin2))
     for i in range(2):
         x = seg_ends[su, i]
         if x != seg_ends[sv, 0] and x != seg_ends[sv, 1]:
@@ -389,6 +377,34 @@ def _undo_insertion(tri_vertex, twin, edge_mark, vertex_edge, stack, n_log, in_t
     else:
         unsplit_edge(tri_vertex, twin, edge_mark, e, f, n_tri, n_tri + 1)
         set_vertex_edges_after_flip(tri_vertex, vertex_edge, e, f)
+
+
+@kernel
+def area_demand(points, tri_vertex, n_tri, live, region_area, max_area, use_region, field_min):
+    """Sum over live triangles of area / (the smallest area bound that applies to it):
+    about the number of triangles the area bounds ask for (0 without bounds). max_area
+    global (<= 0: none); region_area (n_tri,) per triangle (used if use_region, <= 0:
+    none); field_min the size field's smallest value (<= 0: no field)."""
+    total = 0.0
+    for t in range(n_tri):
+        if live[t] != LIVE:
+            continue
+        bound = np.inf
+        if max_area > 0.0:
+            bound = max_area
+        if use_region and region_area[t] > 0.0:
+            bound = min(bound, region_area[t])
+        if field_min > 0.0:
+            bound = min(bound, field_min)
+        if bound == np.inf:
+            continue
+        a = tri_vertex[3 * t]
+        b = tri_vertex[3 * t + 1]
+        c = tri_vertex[3 * t + 2]
+        cross = ((points[b, 0] - points[a, 0]) * (points[c, 1] - points[a, 1])
+                 - (points[b, 1] - points[a, 1]) * (points[c, 0] - points[a, 0]))
+        total += 0.5 * abs(cross) / bound
+    return total
 
 
 @kernel
@@ -633,8 +649,9 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
             split_v = enc[n_enc, 1]
         else:
             t, a, b, c = _queue_pop(entries, meta)
-            if state[t] != LIVE or tri_vertex[3 * t] != a or tri_vertex[3 * t + 1] != b or tri_vertex[3 * t + 2] != c:
+            if tri_vertex[3 * t] != a or tri_vertex[3 * t + 1] != b or tri_vertex[3 * t + 2] != c:
                 continue  # stale: the triangle was changed since it was queued
+            # (only live triangles are queued, and live triangles stay live)
             px, py = steiner_point(points, a, b, c, off if has_quality else 0.0)
             code, e = _walk_to(points, tri_vertex, twin, edge_mark, t, px, py)
             if code == BLOCKED:
@@ -835,14 +852,9 @@ def _insert_point(tri_vertex, twin, edge_mark, state, region, max_area_of, verte
         region[s] = region[t]
         max_area_of[s] = max_area_of[t]
     vertex_edge[p] = 3 * t + 2  # p -> a
-    if c >= 0:
+    # only 3t + 2 changed its start (c -> a became p -> a); a and b keep theirs
+    if c >= 0 and vertex_edge[c] == 3 * t + 2:
         vertex_edge[c] = 3 * (n_tri + 1)  # c -> a
-    a = tri_vertex[3 * t]
-    b = tri_vertex[3 * t + 1]
-    if a >= 0:
-        vertex_edge[a] = 3 * t
-    if b >= 0:
-        vertex_edge[b] = 3 * n_tri
 
 
 @helper
@@ -973,12 +985,10 @@ def _queue_pop(entries, meta):
 
 
 @helper
-def _bucket(points, a, b, c):
-    """Priority class of triangle (a, b, c): 2 log2 of its squared shortest edge, rounded."""
-    lab = (points[b, 0] - points[a, 0]) ** 2 + (points[b, 1] - points[a, 1]) ** 2
-    lbc = (points[c, 0] - points[b, 0]) ** 2 + (points[c, 1] - points[b, 1]) ** 2
-    lca = (points[a, 0] - points[c, 0]) ** 2 + (points[a, 1] - points[c, 1]) ** 2
-    mantissa, exponent = math.frexp(min(lab, lbc, lca))  # mantissa in [0.5, 1)
+def _bucket(shortest):
+    """Priority class of a triangle whose shortest edge has squared length ``shortest``:
+    2 log2 of it, rounded."""
+    mantissa, exponent = math.frexp(shortest)  # mantissa in [0.5, 1)
     k = 2 * exponent + (1 if mantissa > 0.7071067811865476 else 0) + BUCKET_OFFSET
     return min(max(k, 0), N_BUCKETS - 1)
 
@@ -990,20 +1000,19 @@ def _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, t, sin2, max_area,
     a = tri_vertex[3 * t]
     b = tri_vertex[3 * t + 1]
     c = tri_vertex[3 * t + 2]
-    angle_bad, area_bad, quality = _is_bad(points, a, b, c, sin2, max_area,
-                                           max_area_of[t] if use_local_area else -1.0, size_field, size_box)
+    angle_bad, area_bad, k, shortest = _is_bad(points, a, b, c, sin2, max_area,
+                                               max_area_of[t] if use_local_area else -1.0, size_field, size_box)
     if angle_bad and not area_bad:
-        if _small_input_angle(tri_vertex, edge_mark, t, points):
+        if _small_input_angle(edge_mark, t, k):
             return
-        if _in_segment_cluster(points, tri_vertex, t, vertex_segment, seg_ends, corner_angle, n_input,
-                               math.asin(math.sqrt(sin2))):
+        if _in_segment_cluster(points, tri_vertex, t, k, vertex_segment, seg_ends, corner_angle, n_input, sin2):
             return
     if angle_bad or area_bad:
         # Triangles that are only too large wait in the last class, first in first out:
         # on a uniform area bound that splits them in generations, a clean binary
         # subdivision of a square (0.66x Triangle's triangles on the unit square -a1e-6,
         # against 1.0x when they were ordered by edge length too).
-        bucket = _bucket(points, a, b, c) if angle_bad else N_BUCKETS - 1
+        bucket = _bucket(shortest) if angle_bad else N_BUCKETS - 1
         _queue_push(entries, meta, t, a, b, c, bucket)
 
 
