@@ -470,7 +470,8 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
                 enc[n_enc, 0] = u
                 enc[n_enc, 1] = v
                 n_enc += 1
-    entries = _queue_reserve(entries, meta, n_tri)
+    # n_tri pushes fill at most n_tri / BLOCK blocks plus one started block per class
+    entries = _queue_reserve(entries, meta, n_tri // BLOCK + N_BUCKETS + 1)
     for t in range(n_tri):
         if state[t] == LIVE:
             _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, t, sin2, max_area,
@@ -600,7 +601,7 @@ def _push_encroached(enc, n_enc, meta, u, v):
 @helper
 def _star_fits(tri_vertex, twin, vertex_edge, p, entries, meta, enc, n_enc):
     """True if the queues have room for everything _after_insertion may push for p."""
-    room = min(entries.shape[0] - meta[Q_USED], enc.shape[0] - n_enc)
+    room = min(_queue_room(entries, meta), enc.shape[0] - n_enc)
     if room >= 16 * ROOM:
         return True  # no need to count: stars that large do not occur in quality meshes
     return room >= _degree(tri_vertex, twin, vertex_edge, p) + ROOM
@@ -624,7 +625,7 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                 or n_tri + 2 > max_area_of.shape[0] or n_points + 1 > points.shape[0]
                 or n_points + 1 > attrs.shape[0] or n_points + 1 > vertex_edge.shape[0]
                 or n_points + 1 > vertex_segment.shape[0] or stack.shape[0] < 3 * (n_tri + 2) + 16
-                or n_enc + ROOM > enc.shape[0] or meta[Q_USED] + ROOM > entries.shape[0]):
+                or n_enc + ROOM > enc.shape[0] or _queue_room(entries, meta) < ROOM):
             status = NEED_ROOM
             break
         rounds += 1
@@ -899,55 +900,86 @@ def _split_point(tri_vertex, twin, edge_mark, state, region, max_area_of, vertex
 # Squared lengths of doubles have binary exponents in [-1074, 1024].
 N_BUCKETS = 4200
 BUCKET_OFFSET = 2150
+# The queue keeps each class as a chain of blocks of BLOCK entries, so that taking
+# entries in order reads memory in order: as a linked list of single entries recycled
+# through a free list, every pop was a cache miss (a third of the loop's time in perf).
+# entries is an int32 array of blocks of BLOCK + 1 rows [t, a, b, c]; the last row of a
+# block holds, in column 0, the next block of its chain (or of the free list).
+BLOCK = 16
 # layout of the queue's bookkeeping array
-Q_USED = 0  # entries ever allocated
-Q_FREE = 1  # head of the free list (-1: none)
-Q_COUNT = 2  # entries queued
-Q_MIN = 3  # no bucket below this one holds an entry
-Q_OVERFLOW = 4  # set when a push found no room (the caller grows and repeats)
-Q_HEADS = 5  # N_BUCKETS bucket heads, then N_BUCKETS bucket tails
+Q_COUNT = 0  # entries queued
+Q_MIN = 1  # no bucket below this one holds an entry
+Q_OVERFLOW = 2  # set when a push found no room (cannot happen if the caller keeps room)
+Q_FRESH = 3  # blocks ever used
+Q_FREE = 4  # head of the list of free blocks (-1: none)
+Q_FREE_COUNT = 5  # blocks on that list
+Q_HEADS = 6  # per bucket: head block, head position, tail block, tail position
+Q_HEAD_POS = Q_HEADS + N_BUCKETS
+Q_TAILS = Q_HEADS + 2 * N_BUCKETS
+Q_TAIL_POS = Q_HEADS + 3 * N_BUCKETS
 
 
 @kernel
 def _queue_new(capacity):
-    """An empty bucketed priority queue of bad triangles: (entries, meta).
-
-    entries rows: [t, a, b, c, next]; (a, b, c) is the triangle's vertices when queued,
-    so that a stale entry (the slot now holds another triangle) is recognised and skipped.
-    """
-    entries = np.empty((max(capacity, 16), 5), dtype=np.int64)
-    meta = np.full(Q_HEADS + 2 * N_BUCKETS, -1, dtype=np.int64)
-    meta[Q_USED] = 0
+    """An empty bucketed priority queue of bad triangles for about ``capacity`` entries:
+    (entries, meta). An entry is [t, a, b, c]; (a, b, c) is the triangle's vertices when
+    queued, so that a stale entry (the slot now holds another triangle) is recognised
+    and skipped."""
+    n_blocks = max(capacity // BLOCK + 1, 64)
+    entries = np.empty((n_blocks * (BLOCK + 1), 4), dtype=np.int32)
+    meta = np.full(Q_HEADS + 4 * N_BUCKETS, -1, dtype=np.int64)
     meta[Q_COUNT] = 0
     meta[Q_MIN] = N_BUCKETS
     meta[Q_OVERFLOW] = 0
+    meta[Q_FRESH] = 0
+    meta[Q_FREE_COUNT] = 0
     return entries, meta
+
+
+@helper
+def _queue_room(entries, meta):
+    """Pushes that surely fit (each push needs at most one new block)."""
+    return entries.shape[0] // (BLOCK + 1) - meta[Q_FRESH] + meta[Q_FREE_COUNT]
+
+
+@helper
+def _free_block(entries, meta, block):
+    entries[block * (BLOCK + 1) + BLOCK, 0] = meta[Q_FREE]
+    meta[Q_FREE] = block
+    meta[Q_FREE_COUNT] += 1
 
 
 @helper
 def _queue_push(entries, meta, t, a, b, c, bucket):
     """Append (t, a, b, c) to a bucket. Never allocates (the caller keeps room, see
     _queue_reserve); if full after all, sets meta[Q_OVERFLOW] and drops the entry."""
-    slot = meta[Q_FREE]
-    if slot >= 0:
-        meta[Q_FREE] = entries[slot, 4]
-    else:
-        slot = meta[Q_USED]
-        if slot >= entries.shape[0]:
+    tail = meta[Q_TAILS + bucket]
+    if tail < 0 or meta[Q_TAIL_POS + bucket] == BLOCK:
+        block = meta[Q_FREE]
+        if block >= 0:
+            meta[Q_FREE] = entries[block * (BLOCK + 1) + BLOCK, 0]
+            meta[Q_FREE_COUNT] -= 1
+        elif meta[Q_FRESH] < entries.shape[0] // (BLOCK + 1):
+            block = meta[Q_FRESH]
+            meta[Q_FRESH] += 1
+        else:
             meta[Q_OVERFLOW] = 1
             return
-        meta[Q_USED] = slot + 1
-    entries[slot, 0] = t
-    entries[slot, 1] = a
-    entries[slot, 2] = b
-    entries[slot, 3] = c
-    entries[slot, 4] = -1
-    tail = meta[Q_HEADS + N_BUCKETS + bucket]
-    if tail >= 0:
-        entries[tail, 4] = slot
-    else:
-        meta[Q_HEADS + bucket] = slot
-    meta[Q_HEADS + N_BUCKETS + bucket] = slot
+        entries[block * (BLOCK + 1) + BLOCK, 0] = -1
+        if tail < 0:
+            meta[Q_HEADS + bucket] = block
+            meta[Q_HEAD_POS + bucket] = 0
+        else:
+            entries[tail * (BLOCK + 1) + BLOCK, 0] = block
+        meta[Q_TAILS + bucket] = block
+        meta[Q_TAIL_POS + bucket] = 0
+        tail = block
+    row = tail * (BLOCK + 1) + meta[Q_TAIL_POS + bucket]
+    entries[row, 0] = t
+    entries[row, 1] = a
+    entries[row, 2] = b
+    entries[row, 3] = c
+    meta[Q_TAIL_POS + bucket] += 1
     meta[Q_COUNT] += 1
     if bucket < meta[Q_MIN]:
         meta[Q_MIN] = bucket
@@ -955,12 +987,12 @@ def _queue_push(entries, meta, t, a, b, c, bucket):
 
 @kernel
 def _queue_reserve(entries, meta, room):
-    """entries, grown (doubling) so that ``room`` more pushes fit without the free list."""
-    if meta[Q_USED] + room <= entries.shape[0]:
+    """entries, grown (doubling) so that ``room`` more pushes surely fit."""
+    if _queue_room(entries, meta) >= room:
         return entries
-    bigger = np.empty((max(2 * entries.shape[0], meta[Q_USED] + room), 5), dtype=np.int64)
+    n_blocks = entries.shape[0] // (BLOCK + 1)
+    bigger = np.empty((max(2 * n_blocks, n_blocks + room) * (BLOCK + 1), 4), dtype=np.int32)
     bigger[: entries.shape[0]] = entries
-    meta[Q_OVERFLOW] = 0
     return bigger
 
 
@@ -970,17 +1002,29 @@ def _queue_pop(entries, meta):
     if meta[Q_COUNT] == 0:
         return -1, -1, -1, -1
     for bucket in range(meta[Q_MIN], N_BUCKETS):
-        slot = meta[Q_HEADS + bucket]
-        if slot >= 0:
-            meta[Q_MIN] = bucket
-            nxt = entries[slot, 4]
-            meta[Q_HEADS + bucket] = nxt
-            if nxt < 0:
-                meta[Q_HEADS + N_BUCKETS + bucket] = -1
-            entries[slot, 4] = meta[Q_FREE]
-            meta[Q_FREE] = slot
-            meta[Q_COUNT] -= 1
-            return entries[slot, 0], entries[slot, 1], entries[slot, 2], entries[slot, 3]
+        head = meta[Q_HEADS + bucket]
+        if head < 0:
+            continue
+        meta[Q_MIN] = bucket
+        pos = meta[Q_HEAD_POS + bucket]
+        row = head * (BLOCK + 1) + pos
+        t = entries[row, 0]
+        a = entries[row, 1]
+        b = entries[row, 2]
+        c = entries[row, 3]
+        pos += 1
+        if head == meta[Q_TAILS + bucket] and pos == meta[Q_TAIL_POS + bucket]:
+            _free_block(entries, meta, head)  # the bucket is empty now
+            meta[Q_HEADS + bucket] = -1
+            meta[Q_TAILS + bucket] = -1
+        elif pos == BLOCK:
+            meta[Q_HEADS + bucket] = entries[head * (BLOCK + 1) + BLOCK, 0]
+            meta[Q_HEAD_POS + bucket] = 0
+            _free_block(entries, meta, head)
+        else:
+            meta[Q_HEAD_POS + bucket] = pos
+        meta[Q_COUNT] -= 1
+        return t, a, b, c
     return -1, -1, -1, -1
 
 
