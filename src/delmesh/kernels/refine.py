@@ -210,8 +210,12 @@ def _small_input_angle(edge_mark, t, k):
 def _in_segment_cluster(points, tri_vertex, t, k, vertex_segment, seg_ends, corner_angle, n_input, sin2):
     """True if t's shortest edge (3t + k) joins two vertices on different segments that
     meet at an input corner X below the angle bound (sin^2 of it: sin2), at equal
-    distances from X (as concentric-shell splits place them). Such a skinny triangle sits inside the small angle at X; splitting it
-    would only start a cascade towards X (Shewchuk's rule for segment clusters)."""
+    distances from X (as concentric-shell splits place them). Such a skinny triangle sits
+    inside the small angle at X; splitting it would only start a cascade towards X
+    (Shewchuk's rule for segment clusters). corner_angle is empty if no input corner
+    is below the bound."""
+    if corner_angle.shape[0] == 0:
+        return False  # no input corner is sharp enough to start a cluster
     e0 = 3 * t
     u = tri_vertex[e0 + k]
     v = tri_vertex[e0 + (k + 1) % 3]
@@ -440,7 +444,13 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     # bound, to be refined again (measured: 1.6x the triangles at q30, against 1.06x).
     off = 0.49 / math.tan(math.radians(min_angle) / 2.0) if min_angle > 0.0 else 0.0
     vertex_edge = np.full(points.shape[0], -1, dtype=np.int64)
-    vertex_segment = np.full(points.shape[0], -1, dtype=np.int64)  # segment a Steiner vertex lies on
+    vertex_segment = np.full(points.shape[0], -1, dtype=np.int32)  # segment a Steiner vertex lies on
+    # The segment-cluster test needs an input corner below the angle bound; without one
+    # it is skipped (it reads vertex_segment at random places: 3% of the time on point sets).
+    cluster_angle = math.asin(sin_bound)
+    cluster_corners = corner_angle
+    if not (corner_angle[:n_input] < cluster_angle).any():
+        cluster_corners = corner_angle[:0]
     for e in range(3 * n_tri):
         v = tri_vertex[e]
         if v >= 0 and (vertex_edge[v] < 0 or not is_ghost(tri_vertex, e // 3)):
@@ -476,7 +486,7 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
         if state[t] == LIVE:
             _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, t, sin2, max_area,
                                     use_local_area, entries, meta, size_field, size_box,
-                                    vertex_segment, seg_ends, corner_angle, n_input)
+                                    vertex_segment, seg_ends, cluster_corners, n_input)
 
     if max_steiner >= 0:
         budget = max_steiner
@@ -493,7 +503,7 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
         status = _refine_loop(
             points, attrs, n_input, tri_vertex, twin, edge_mark, state, region, max_area_of,
             vertex_edge, vertex_segment, entries, meta, enc, stack, hits,
-            seg_ends, corner_angle, sin2, off, lens, has_quality, check_segments, max_area,
+            seg_ends, corner_angle, cluster_corners, sin2, off, lens, has_quality, check_segments, max_area,
             use_local_area, max_steiner, no_steiner, budget, size_field, size_box, progress, counters)
         if status != NEED_ROOM:
             break
@@ -519,7 +529,7 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
                 points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, vertex_segment,
                 entries, meta, enc, n_enc, p, counters[C_PENDING_U], counters[C_PENDING_V],
                 counters[C_PENDING_RETRY], sin2, max_area, use_local_area, check_segments, lens,
-                size_field, size_box, seg_ends, corner_angle, n_input)
+                size_field, size_box, seg_ends, cluster_corners, n_input)
             counters[C_PENDING] = -1
     if meta[Q_OVERFLOW] != 0:
         status = STOPPED  # a push found no room: cannot happen, the loop checks room first
@@ -610,7 +620,7 @@ def _star_fits(tri_vertex, twin, vertex_edge, p, entries, meta, enc, n_enc):
 @helper
 def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, region, max_area_of,
                  vertex_edge, vertex_segment, entries, meta, enc, stack, hits,
-                 seg_ends, corner_angle, sin2, off, lens, has_quality, check_segments, max_area,
+                 seg_ends, corner_angle, cluster_corners, sin2, off, lens, has_quality, check_segments, max_area,
                  use_local_area, max_steiner, no_steiner, budget, size_field, size_box, progress, counters):
     """The refinement loop of ``refine`` on fixed arrays; returns a status, or NEED_ROOM
     (with the state saved in ``counters``) when an array is too small for the next step."""
@@ -711,7 +721,7 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                     n_enc = _after_insertion(
                         points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, vertex_segment,
                         entries, meta, enc, n_enc, p, -1, -1, -1, sin2, max_area, use_local_area,
-                        check_segments, lens, size_field, size_box, seg_ends, corner_angle, n_input)
+                        check_segments, lens, size_field, size_box, seg_ends, cluster_corners, n_input)
                     continue
             else:
                 continue  # the point coincides with a vertex, or the walk failed: give up on t
@@ -760,7 +770,7 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
         n_enc = _after_insertion(
             points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, vertex_segment,
             entries, meta, enc, n_enc, p, split_u, split_v, retry_bad, sin2, max_area, use_local_area,
-            check_segments, lens, size_field, size_box, seg_ends, corner_angle, n_input)
+            check_segments, lens, size_field, size_box, seg_ends, cluster_corners, n_input)
     counters[C_POINTS] = n_points
     counters[C_TRI] = n_tri
     counters[C_ENC] = n_enc
