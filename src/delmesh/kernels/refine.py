@@ -480,6 +480,14 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
                 enc[n_enc, 0] = u
                 enc[n_enc, 1] = v
                 n_enc += 1
+    longest = 0.0
+    for t in range(n_tri):
+        if state[t] == LIVE:
+            for k in range(3):
+                u = tri_vertex[3 * t + k]
+                v = tri_vertex[3 * t + (k + 1) % 3]
+                longest = max(longest, (points[u, 0] - points[v, 0]) ** 2 + (points[u, 1] - points[v, 1]) ** 2)
+    meta[Q_REF_EXP] = math.frexp(longest)[1]
     # n_tri pushes fill at most n_tri / BLOCK blocks plus one started block per class
     entries = _queue_reserve(entries, meta, n_tri // BLOCK + N_BUCKETS + 1)
     for t in range(n_tri):
@@ -907,9 +915,13 @@ def _split_point(tri_vertex, twin, edge_mark, state, region, max_area_of, vertex
 # Refining from the smallest features outwards grades the mesh better than taking the
 # worst angle first (measured: 158 against 262 triangles for a unit square with two
 # vertices 0.001 apart at -q30; Triangle 161), and Triangle orders its queue this way.
-# Squared lengths of doubles have binary exponents in [-1074, 1024].
-N_BUCKETS = 4200
-BUCKET_OFFSET = 2150
+# Classes count octaves of the squared length down from the longest edge of the initial
+# mesh (meta[Q_REF_EXP], its binary exponent), 254 of them (edges 2**-127 times shorter
+# share the first class); three above for edges that flips make longer; the last class
+# holds the triangles that are only too large. (Absolute exponents of doubles would need
+# 4200 classes: 134 kB of bookkeeping to clear for every call, 20 us on small inputs.)
+N_BUCKETS = 516
+BUCKET_OFFSET = N_BUCKETS - 8
 # The queue keeps each class as a chain of blocks of BLOCK entries, so that taking
 # entries in order reads memory in order: as a linked list of single entries recycled
 # through a free list, every pop was a cache miss (a third of the loop's time in perf).
@@ -923,7 +935,8 @@ Q_OVERFLOW = 2  # set when a push found no room (cannot happen if the caller kee
 Q_FRESH = 3  # blocks ever used
 Q_FREE = 4  # head of the list of free blocks (-1: none)
 Q_FREE_COUNT = 5  # blocks on that list
-Q_HEADS = 6  # per bucket: head block, head position, tail block, tail position
+Q_REF_EXP = 6  # binary exponent of the reference squared length (see _bucket)
+Q_HEADS = 7  # per bucket: head block, head position, tail block, tail position
 Q_HEAD_POS = Q_HEADS + N_BUCKETS
 Q_TAILS = Q_HEADS + 2 * N_BUCKETS
 Q_TAIL_POS = Q_HEADS + 3 * N_BUCKETS
@@ -1039,12 +1052,12 @@ def _queue_pop(entries, meta):
 
 
 @helper
-def _bucket(shortest):
+def _bucket(shortest, ref_exp):
     """Priority class of a triangle whose shortest edge has squared length ``shortest``:
-    2 log2 of it, rounded."""
+    2 log2 of it relative to 2**ref_exp, rounded, in 0..N_BUCKETS - 2."""
     mantissa, exponent = math.frexp(shortest)  # mantissa in [0.5, 1)
-    k = 2 * exponent + (1 if mantissa > 0.7071067811865476 else 0) + BUCKET_OFFSET
-    return min(max(k, 0), N_BUCKETS - 1)
+    k = 2 * (exponent - ref_exp) + (1 if mantissa > 0.7071067811865476 else 0) + BUCKET_OFFSET
+    return min(max(k, 0), N_BUCKETS - 2)
 
 
 @helper
@@ -1066,7 +1079,7 @@ def _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, t, sin2, max_area,
         # on a uniform area bound that splits them in generations, a clean binary
         # subdivision of a square (0.66x Triangle's triangles on the unit square -a1e-6,
         # against 1.0x when they were ordered by edge length too).
-        bucket = _bucket(shortest) if angle_bad else N_BUCKETS - 1
+        bucket = _bucket(shortest, meta[Q_REF_EXP]) if angle_bad else N_BUCKETS - 1
         _queue_push(entries, meta, t, a, b, c, bucket)
 
 
