@@ -329,7 +329,7 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         corner_angle = _corner_angles(points_all, segs, n, tv, n_tri, state)
         # per-triangle arrays with the same capacity as the half-edge arrays
         capacity_t = len(tv) // 3
-        live = np.zeros(capacity_t, np.int64)
+        live = np.zeros(capacity_t, np.int8)  # 1 byte a triangle: read at random, stays in cache
         live[:n_tri] = state == _carve.ALIVE
         budget, expected = _steiner_budget(points_all, tv, n_tri, live, region_area, refinement)
         # size the arrays for the expected mesh up front: growth by doubling copies
@@ -356,22 +356,19 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         ))
         if refine_status == _refine.INTERRUPTED:
             raise KeyboardInterrupt
-        live = live[:n_tri]
         region_attr = region_attr[:n_tri]
         region_area = region_area[:n_tri]
-        state = np.where(live == 1, _carve.ALIVE, _carve.EXTERIOR)
+        state = live[:n_tri]  # 1 = _carve.ALIVE
         if refine_status == _refine.STOPPED:
             raise RuntimeError("refinement exceeded its safety budget of Steiner points; please report this input")
     points_xy = points_all[:n_points]
     # --- extraction
-    dead = state != _carve.ALIVE
-    tv_live = tv[: 3 * n_tri].copy()
-    tv_live[3 * np.flatnonzero(dead)] = -2  # mark carved triangles DEAD for numbering
-    new_id, m = _extract.number_real_triangles(tv_live, n_tri)
+    new_id, m = _extract.number_kept_triangles(tv, n_tri, state == _carve.ALIVE)
+    tv_used = tv[: 3 * n_tri]
     tw = tw[: 3 * n_tri]
     mk = mk[: 3 * n_tri]
     label = np.concatenate([order, np.arange(n, n_points)])  # internal -> output vertex number
-    triangles, neighbors = _extract.triangles_and_neighbors(tv_live, tw, new_id, m, label)
+    triangles, neighbors = _extract.triangles_and_neighbors(tv_used, tw, new_id, m, label)
     alive_t = np.flatnonzero(new_id >= 0)
     out_region = region_attr[alive_t]
     out_area = region_area[alive_t]
@@ -381,7 +378,7 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     markers = np.zeros(n_points, dtype=np.int64)
     markers[:n] = pslg.point_markers
     marker_of_id = np.concatenate([[0], seg_markers]).astype(np.int64)
-    bfaces, bface_markers = _extract.boundary_faces(tv_live, tw, mk, new_id, label, marker_of_id, markers)
+    bfaces, bface_markers = _extract.boundary_faces(tv_used, tw, mk, new_id, label, marker_of_id, markers)
     helper = bface_markers == HELPER_MARKER
     if helper.any():  # -r: the input mesh's interior edges were only scaffolding
         bfaces, bface_markers = bfaces[~helper], bface_markers[~helper]

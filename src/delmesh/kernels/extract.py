@@ -23,6 +23,19 @@ def number_real_triangles(tri_vertex, n_triangles):
 
 
 @kernel
+def number_kept_triangles(tri_vertex, n_triangles, keep):
+    """New number of each real triangle t with keep[t] (carving's verdict), -1 for the
+    others: (n_triangles,) int64, and their count."""
+    new_id = np.full(n_triangles, -1, dtype=np.int64)
+    m = 0
+    for t in range(n_triangles):
+        if keep[t] and tri_vertex[3 * t] != DEAD and not is_ghost(tri_vertex, t):
+            new_id[t] = m
+            m += 1
+    return new_id, m
+
+
+@kernel
 def triangles_and_neighbors(tri_vertex, twin, new_id, m, vertex_label):
     """(m, 3) int64 triangles with vertices relabelled by ``vertex_label``, and (m, 3) neighbours."""
     triangles = np.empty((m, 3), dtype=np.int64)

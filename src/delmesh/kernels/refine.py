@@ -421,7 +421,7 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     points (cap, 2) float64 with n_points used (internal numbering; the first n_input are
     input vertices); attrs (cap, na) float64 vertex attributes (interpolated linearly for
     new vertices); tri_vertex/twin/edge_mark: half-edge arrays with n_tri triangles;
-    state (n_tri,) int64 (1 = live); region (n_tri,) float64; max_area_of (n_tri,)
+    state (n_tri,) int8 (1 = live); region (n_tri,) float64; max_area_of (n_tri,)
     float64 (<= 0: none); seg_ends (s + 1, 2) int64 endpoints of segment id (row 0
     unused); corner_angle (n_input,) float64: smallest angle (radians) between two segments
     at each input vertex (inf: fewer than two); min_angle degrees (0: no quality test); max_area global (<= 0: none);
