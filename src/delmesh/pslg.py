@@ -334,7 +334,7 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         budget, expected = _steiner_budget(points_all, tv, n_tri, live, region_area, refinement)
         # size the arrays for the expected mesh up front: growth by doubling copies
         if refinement.min_angle > 0:
-            expected = max(expected, 2.5 * len(points_all))  # random points at -q30: x2.7
+            expected = max(expected, 3.0 * len(points_all))  # random points at -q30: x2.7
         extra = max(int(min(expected, 5e7)) - len(points_all), 0)
         more_t = 2 * extra + capacity_t - n_tri
         points_all = _with_room(points_all, extra)

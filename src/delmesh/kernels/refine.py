@@ -507,9 +507,18 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     # as a loop in this function, the arrays that may be replaced when they grow cost 40
     # atomic increments and decrements per Steiner point). It returns NEED_ROOM before an
     # insertion that would not fit; the arrays grow here and it resumes.
+    # Regional attributes and area bounds are copied to every new triangle; when all are
+    # at their defaults (0, -1: the fill of the arrays' headroom) the copies are skipped
+    # (the loop gets empty arrays): they read the parent triangle's entries at random.
+    keep_region = (region[:n_tri] != 0.0).any()
+    keep_area = (max_area_of[:n_tri] != -1.0).any()
+    if not keep_area:
+        use_local_area = False
     while True:
+        loop_region = region if keep_region else region[:0]
+        loop_max_area = max_area_of if keep_area else max_area_of[:0]
         status = _refine_loop(
-            points, attrs, n_input, tri_vertex, twin, edge_mark, state, region, max_area_of,
+            points, attrs, n_input, tri_vertex, twin, edge_mark, state, loop_region, loop_max_area,
             vertex_edge, vertex_segment, entries, meta, enc, stack, hits,
             seg_ends, corner_angle, cluster_corners, sin2, off, lens, has_quality, check_segments, max_area,
             use_local_area, max_steiner, no_steiner, budget, size_field, size_box, progress, counters)
@@ -639,8 +648,9 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
     rounds = counters[C_ROUNDS]
     status = DONE
     while n_enc > 0 or meta[Q_COUNT] > 0:
-        if (3 * (n_tri + 2) > tri_vertex.shape[0] or n_tri + 2 > state.shape[0] or n_tri + 2 > region.shape[0]
-                or n_tri + 2 > max_area_of.shape[0] or n_points + 1 > points.shape[0]
+        if (3 * (n_tri + 2) > tri_vertex.shape[0] or n_tri + 2 > state.shape[0]
+                or 0 < region.shape[0] < n_tri + 2 or 0 < max_area_of.shape[0] < n_tri + 2
+                or n_points + 1 > points.shape[0]
                 or n_points + 1 > attrs.shape[0] or n_points + 1 > vertex_edge.shape[0]
                 or n_points + 1 > vertex_segment.shape[0] or stack.shape[0] < 3 * (n_tri + 2) + 16
                 or n_enc + ROOM > enc.shape[0] or _queue_room(entries, meta) < ROOM):
@@ -868,8 +878,10 @@ def _insert_point(tri_vertex, twin, edge_mark, state, region, max_area_of, verte
     insert_in_triangle(tri_vertex, twin, edge_mark, t, p, n_tri, n_tri + 1)
     for s in (n_tri, n_tri + 1):
         state[s] = state[t]
-        region[s] = region[t]
-        max_area_of[s] = max_area_of[t]
+        if region.shape[0] > 0:  # empty: all at the default, see refine
+            region[s] = region[t]
+        if max_area_of.shape[0] > 0:
+            max_area_of[s] = max_area_of[t]
     vertex_edge[p] = 3 * t + 2  # p -> a
     # only 3t + 2 changed its start (c -> a became p -> a); a and b keep theirs
     if c >= 0 and vertex_edge[c] == 3 * t + 2:
@@ -890,11 +902,13 @@ def _split_point(tri_vertex, twin, edge_mark, state, region, max_area_of, vertex
     t3 = n_tri
     t4 = n_tri + 1
     state[t3] = state[t1]
-    region[t3] = region[t1]
-    max_area_of[t3] = max_area_of[t1]
     state[t4] = state[t2]
-    region[t4] = region[t2]
-    max_area_of[t4] = max_area_of[t2]
+    if region.shape[0] > 0:  # empty: all at the default, see refine
+        region[t3] = region[t1]
+        region[t4] = region[t2]
+    if max_area_of.shape[0] > 0:
+        max_area_of[t3] = max_area_of[t1]
+        max_area_of[t4] = max_area_of[t2]
     # after split_edge: t1 = (c, a, p), t3 = (b, c, p), t2 = (d, b, p), t4 = (a, d, p)
     vertex_edge[p] = 3 * t1 + 2
     vertex_edge[a] = 3 * t1 + 1
