@@ -25,8 +25,8 @@ def number_real_triangles(tri_vertex, n_triangles):
 @kernel
 def number_kept_triangles(tri_vertex, n_triangles, keep):
     """New number of each real triangle t with keep[t] (carving's verdict), -1 for the
-    others: (n_triangles,) int64, and their count."""
-    new_id = np.full(n_triangles, -1, dtype=np.int64)
+    others: (n_triangles,) int32, and their count."""
+    new_id = np.full(n_triangles, -1, dtype=np.int32)  # int32: read at random, half the cache footprint
     m = 0
     for t in range(n_triangles):
         if keep[t] and tri_vertex[3 * t] != DEAD and not is_ghost(tri_vertex, t):
