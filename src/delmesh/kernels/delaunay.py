@@ -206,6 +206,55 @@ def legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge, l
     return last_real, n_log
 
 
+@helper
+def _insert_points(points, tri_vertex, twin, edge_mark, duplicate_of, i0, i1, i2, n_tri, stack, state):
+    """Insert points state[0], state[0] + 1, ... (all but the first triangle's i0, i1, i2
+    and duplicates, which get duplicate_of) into the triangulation, walking from
+    triangle state[1]. Returns (n_tri, code): 0 all done, 1 the flip stack is too small
+    for the next point (state says where to resume), 2 point location failed."""
+    no_tracking = stack[:0]
+    start = state[1]
+    for p in range(state[0], points.shape[0]):
+        if p == i0 or p == i1 or p == i2 or duplicate_of[p] >= 0:
+            continue
+        if stack.shape[0] < n_tri + 8:
+            state[0] = p
+            state[1] = start
+            return n_tri, 1
+        px = points[p, 0]
+        py = points[p, 1]
+        code, e = locate(points, tri_vertex, twin, start, px, py)
+        if code == WALK_FAILED:  # cannot happen in a Delaunay triangulation
+            code, e = locate_exhaustive(points, tri_vertex, twin, n_tri, px, py)
+            if code == WALK_FAILED:
+                return n_tri, 2
+        if code == ON_VERTEX:
+            duplicate_of[p] = tri_vertex[e]
+            continue
+        if code == ON_EDGE:
+            t1 = e // 3
+            t2 = twin[e] // 3
+            split_edge(tri_vertex, twin, edge_mark, e, p, n_tri, n_tri + 1)
+            stack[0] = 3 * t1
+            stack[1] = 3 * t2
+            stack[2] = 3 * n_tri
+            stack[3] = 3 * (n_tri + 1)
+            n_tri += 2
+            last, _ = legalize(points, tri_vertex, twin, edge_mark, stack, 4, no_tracking, False)
+        else:  # IN_TRIANGLE or IN_GHOST
+            # A ghost splits like any triangle: the piece holding its hull edge is real.
+            t = e // 3
+            insert_in_triangle(tri_vertex, twin, edge_mark, t, p, n_tri, n_tri + 1)
+            stack[0] = 3 * t
+            stack[1] = 3 * n_tri
+            stack[2] = 3 * (n_tri + 1)
+            n_tri += 2
+            last, _ = legalize(points, tri_vertex, twin, edge_mark, stack, 3, no_tracking, False)
+        if last >= 0:
+            start = last // 3
+    return n_tri, 0
+
+
 @kernel
 def triangulate_sorted(points):
     """Delaunay triangulation of (n, 2) float64 points given in insertion order.
@@ -259,44 +308,18 @@ def triangulate_sorted(points):
     link(twin, 5, 7)   # g -> b  with  b -> g
     link(twin, 8, 10)  # g -> c  with  c -> g
     n_tri = 4
+    # The insertion loop runs in a helper that never allocates: here, the flip stack's
+    # reassignment when it grows cost two atomic reference-count updates per point.
     stack = np.empty(64, dtype=np.int64)
-    no_tracking = np.empty(0, dtype=np.int64)
-    start = 0
-    for p in range(n):
-        if p == i0 or p == i1 or p == i2 or duplicate_of[p] >= 0:
-            continue
-        px = points[p, 0]
-        py = points[p, 1]
-        code, e = locate(points, tri_vertex, twin, start, px, py)
-        if code == WALK_FAILED:  # cannot happen in a Delaunay triangulation
-            code, e = locate_exhaustive(points, tri_vertex, twin, n_tri, px, py)
-            if code == WALK_FAILED:
-                return tri_vertex, twin, edge_mark, n_tri, duplicate_of, 2
-        if code == ON_VERTEX:
-            duplicate_of[p] = tri_vertex[e]
-            continue
-        if stack.shape[0] < n_tri + 8:
-            grown = np.empty(2 * stack.shape[0] + n_tri + 8, dtype=np.int64)
-            stack = grown
-        if code == ON_EDGE:
-            t1 = e // 3
-            t2 = twin[e] // 3
-            split_edge(tri_vertex, twin, edge_mark, e, p, n_tri, n_tri + 1)
-            stack[0] = 3 * t1
-            stack[1] = 3 * t2
-            stack[2] = 3 * n_tri
-            stack[3] = 3 * (n_tri + 1)
-            n_tri += 2
-            last, _ = legalize(points, tri_vertex, twin, edge_mark, stack, 4, no_tracking, False)
-        else:  # IN_TRIANGLE or IN_GHOST
-            # A ghost splits like any triangle: the piece holding its hull edge is real.
-            t = e // 3
-            insert_in_triangle(tri_vertex, twin, edge_mark, t, p, n_tri, n_tri + 1)
-            stack[0] = 3 * t
-            stack[1] = 3 * n_tri
-            stack[2] = 3 * (n_tri + 1)
-            n_tri += 2
-            last, _ = legalize(points, tri_vertex, twin, edge_mark, stack, 3, no_tracking, False)
-        if last >= 0:
-            start = last // 3
+    state = np.zeros(2, dtype=np.int64)  # next point to insert, triangle to walk from
+    state[0] = 0
+    state[1] = 0
+    while True:
+        n_tri, code = _insert_points(points, tri_vertex, twin, edge_mark, duplicate_of, i0, i1, i2,
+                                     n_tri, stack, state)
+        if code == 0:
+            break
+        if code == 2:
+            return tri_vertex, twin, edge_mark, n_tri, duplicate_of, 2
+        stack = np.empty(2 * stack.shape[0] + n_tri + 8, dtype=np.int64)  # code 1: too small
     return tri_vertex, twin, edge_mark, n_tri, duplicate_of, 0
