@@ -238,3 +238,21 @@ def test_malformed_poly_names_the_line(tmp_path):
     bad.write_text("3 2 0 0\n1 0 0\n2 1 0\n3 0 x\n0 0\n0\n")
     with pytest.raises(delmesh.TriangleFileError, match=r"bad.poly, line 4"):
         delmesh.triangulate(bad, "p")
+
+
+@pytest.mark.parametrize("switches", ["", "p", "pq30", "pj"])
+def test_grid_is_read_only_and_leaves_the_callers_arrays_alone(switches):
+    """The mesher hands its own arrays to the Grid without copying; the caller's input
+    must stay writable and unchanged, and every array of the Grid read-only."""
+    pts = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.4, 0.6]], float)
+    attrs = np.arange(5.0).reshape(5, 1)
+    segs = np.array([[0, 1], [1, 2], [2, 3], [3, 0]], np.int64)
+    src = {"vertices": pts, "vertex_attributes": attrs, "segments": segs} if switches else pts
+    before = pts.copy(), attrs.copy()
+    grid = delmesh.triangulate(src, switches)
+    assert pts.flags.writeable and attrs.flags.writeable
+    assert (pts == before[0]).all() and (attrs == before[1]).all()
+    for name in ("points", "cells", "bfaces", "cell_regions", "bface_regions", "point_markers",
+                 "point_attributes", "cell_attributes", "neighbors"):
+        assert not getattr(grid, name).flags.writeable, name
+    assert not np.shares_memory(grid.points, pts)

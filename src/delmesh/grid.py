@@ -90,6 +90,27 @@ class Grid:
         set_(self, "point_attributes", table(self.point_attributes, n, "point_attributes"))
         set_(self, "cell_attributes", table(self.cell_attributes, m, "cell_attributes"))
 
+    @classmethod
+    def _trusted(cls, points, cells, bfaces, cell_regions, bface_regions, point_markers, point_attributes,
+                 cell_attributes, known_neighbors) -> "Grid":
+        """A Grid from arrays the mesher has just made (right dtypes and shapes, indices in
+        range, not shared with anyone): no copies and no checks, only made read-only.
+        cell_regions None means 1 everywhere, cell_attributes None no columns."""
+        m = len(cells)
+        if cell_regions is None:
+            cell_regions = np.ones(m, dtype=np.int64)
+        if cell_attributes is None:
+            cell_attributes = np.zeros((m, 0))
+        grid = object.__new__(cls)
+        values = dict(points=points, cells=cells, bfaces=bfaces, cell_regions=cell_regions,
+                      bface_regions=bface_regions, point_markers=point_markers,
+                      point_attributes=point_attributes, cell_attributes=cell_attributes)
+        for name, arr in values.items():
+            arr.setflags(write=False)
+            object.__setattr__(grid, name, arr)
+        object.__setattr__(grid, "_known_neighbors", known_neighbors)
+        return grid
+
     @property
     def n_points(self) -> int:
         return len(self.points)

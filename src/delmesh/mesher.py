@@ -370,8 +370,9 @@ def _run_points(data: PSLG, options: Options, report: Report) -> Grid:
     on_hull[hull] = True
     markers[on_hull & (markers == 0)] = 1
     used = tri.duplicate_of < 0
-    return _make_grid(options, data.points, tri.triangles, tri.neighbors, bfaces, np.ones(len(bfaces), np.int64),
-                      markers, data.point_attributes, used, None)
+    # copies: the Grid takes its arrays as they are, and these may be the caller's
+    return _make_grid(options, data.points.copy(), tri.triangles, tri.neighbors, bfaces,
+                      np.ones(len(bfaces), np.int64), markers, data.point_attributes.copy(), used, None)
 
 
 # The CLI installs a callback here to show refinement progress (off with -Q).
@@ -496,17 +497,8 @@ def _make_grid(options, points, cells, neighbors, bfaces, bface_regions, markers
         column = regions if regions is not None else np.zeros(len(cells))
         cell_attributes = column.reshape(-1, 1)
     cell_regions = np.round(regions).astype(np.int64) if regions is not None else None
-    return Grid(
-        points=points,
-        cells=cells,
-        bfaces=bfaces,
-        bface_regions=bface_regions,
-        cell_regions=cell_regions,
-        point_markers=markers,
-        point_attributes=attrs,
-        cell_attributes=cell_attributes,
-        _known_neighbors=neighbors,
-    )
+    return Grid._trusted(points, cells, bfaces, cell_regions, bface_regions, markers, attrs,
+                         cell_attributes, neighbors)
 
 
 def triangulate(source, switches: str | Sequence[str] | Options = "", *, size=None, unsuitable=None,
