@@ -90,21 +90,15 @@ def _prepare_segments(segments, markers, rep):
     if len(segments) == 0:
         return np.zeros((0, 2), np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
     s = rep[segments]
-    zero = s[:, 0] == s[:, 1]
-    n = int(rep.max()) + 1
-    key = np.minimum(s[:, 0], s[:, 1]) * n + np.maximum(s[:, 0], s[:, 1])  # undirected edge key
-    _, first = np.unique(key, return_index=True)
-    keep_unique = np.zeros(len(s), dtype=bool)
-    keep_unique[first] = True
-    keep = keep_unique & ~zero
+    keep, zero = _constrain.unique_segments(s)
     n_zero = int(zero.sum())
-    n_repeat = int((~keep_unique & ~zero).sum())
+    n_repeat = len(s) - int(keep.sum()) - n_zero
     if n_zero:
         warnings.warn(f"{n_zero} zero-length segment(s) dropped (first: segment {int(np.flatnonzero(zero)[0])})",
                       SegmentWarning, stacklevel=4)
     if n_repeat:
         warnings.warn(f"{n_repeat} repeated segment(s) dropped (first: segment "
-                      f"{int(np.flatnonzero(~keep_unique & ~zero)[0])})", SegmentWarning, stacklevel=4)
+                      f"{int(np.flatnonzero(~keep & ~zero)[0])})", SegmentWarning, stacklevel=4)
     index = np.flatnonzero(keep)
     return s[index], markers[index], index
 

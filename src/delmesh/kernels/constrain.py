@@ -58,6 +58,36 @@ def build_vertex_edge(tri_vertex, n_triangles, n_points):
     return vertex_edge
 
 
+@kernel
+def unique_segments(segments):
+    """Which of the (k, 2) int64 segments to keep: not zero-length, and the first of
+    those joining the same two vertices (either direction). Returns keep (k,) bool and
+    zero (k,) bool (the zero-length ones)."""
+    k = segments.shape[0]
+    keep = np.zeros(k, dtype=np.bool_)
+    zero = np.zeros(k, dtype=np.bool_)
+    lo = np.empty(k, dtype=np.int64)
+    hi = np.empty(k, dtype=np.int64)
+    for i in range(k):
+        a = segments[i, 0]
+        b = segments[i, 1]
+        lo[i] = min(a, b)
+        hi[i] = max(a, b)
+        zero[i] = a == b
+    order = np.argsort(lo * (hi.max() + 1) + hi) if k else np.empty(0, dtype=np.int64)
+    i = 0
+    while i < k:
+        # a run of equal keys: keep its smallest index (the first in input order)
+        first = order[i]
+        j = i + 1
+        while j < k and lo[order[j]] == lo[first] and hi[order[j]] == hi[first]:
+            first = min(first, order[j])
+            j += 1
+        keep[first] = not zero[first]
+        i = j
+    return keep, zero
+
+
 @helper
 def find_edge(tri_vertex, twin, vertex_edge, a, b):
     """The half-edge a -> b, or -1 if a and b are not adjacent."""
