@@ -357,22 +357,16 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
             raise RuntimeError("refinement exceeded its safety budget of Steiner points; please report this input")
     points_xy = points_all[:n_points]
     # --- extraction
-    new_id, m = _extract.number_kept_triangles(tv, n_tri, state == _carve.ALIVE)
-    tv_used = tv[: 3 * n_tri]
-    tw = tw[: 3 * n_tri]
-    mk = mk[: 3 * n_tri]
-    label = np.concatenate([order, np.arange(n, n_points)])  # internal -> output vertex number
-    triangles, neighbors = _extract.triangles_and_neighbors(tv_used, tw, new_id, m, label)
-    alive_t = np.flatnonzero(new_id >= 0)
-    out_region = region_attr[alive_t]
-    out_area = region_area[alive_t]
+    markers = np.zeros(n_points, dtype=np.int64)
+    markers[:n] = pslg.point_markers
+    marker_of_id = np.zeros(len(seg_markers) + 1, dtype=np.int64)
+    marker_of_id[1:] = seg_markers
+    triangles, neighbors, out_region, out_area, bfaces, bface_markers, used = _extract.extract_mesh(
+        tv, tw, mk, n_tri, state == _carve.ALIVE, order, n_points, region_attr, region_area, marker_of_id,
+        markers)
     out_points = np.empty((n_points, 2))
     out_points[:n] = pts
     out_points[n:] = points_xy[n:]
-    markers = np.zeros(n_points, dtype=np.int64)
-    markers[:n] = pslg.point_markers
-    marker_of_id = np.concatenate([[0], seg_markers]).astype(np.int64)
-    bfaces, bface_markers = _extract.boundary_faces(tv_used, tw, mk, new_id, label, marker_of_id, markers)
     helper = bface_markers == HELPER_MARKER
     if helper.any():  # -r: the input mesh's interior edges were only scaffolding
         bfaces, bface_markers = bfaces[~helper], bface_markers[~helper]
@@ -380,8 +374,6 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     attrs = np.empty((n_points, attrs_int.shape[1]))
     attrs[order] = attrs_int[:n]
     attrs[n:] = attrs_int[n:n_points]
-    used = np.zeros(n_points, dtype=bool)
-    used[triangles.ravel()] = True
     dup_orig = np.flatnonzero(dup_internal[rank] >= 0)
     return MeshResult(
         points=out_points,

@@ -153,3 +153,39 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, vertex_label, marker_of_
                     if not given[v]:
                         point_markers[v] = markers[i]
     return bfaces, markers
+
+
+@kernel
+def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, region_attr, region_area,
+                 marker_of_id, point_markers):
+    """Everything a carved (and refined) mesh hands to the Grid, in one call.
+
+    Internal vertex i < len(order) is output vertex order[i], later ones keep their
+    number. keep (n_tri,): carving's verdict per triangle slot; region_attr, region_area
+    (n_tri,) float64 per slot; marker_of_id and point_markers as in boundary_faces
+    (point_markers, (n_points,) int64 output numbering, updated in place).
+
+    Returns triangles (m, 3) int64, neighbors (m, 3) int64, triangle regions and area
+    bounds (m,) float64, bfaces (k, 2) int64, bface markers (k,) int64 and used
+    (n_points,) bool (vertex of some triangle).
+    """
+    n = order.shape[0]
+    label = np.empty(n_points, dtype=np.int64)
+    label[:n] = order
+    for i in range(n, n_points):
+        label[i] = i
+    new_id, m = number_kept_triangles(tri_vertex, n_tri, keep)
+    triangles, neighbors = triangles_and_neighbors(tri_vertex, twin, new_id, m, label)
+    out_region = np.empty(m)
+    out_area = np.empty(m)
+    for t in range(n_tri):
+        i = new_id[t]
+        if i >= 0:
+            out_region[i] = region_attr[t]
+            out_area[i] = region_area[t]
+    bfaces, markers = boundary_faces(tri_vertex, twin, edge_mark, new_id, label, marker_of_id, point_markers)
+    used = np.zeros(n_points, dtype=np.bool_)
+    for i in range(m):
+        for k in range(3):
+            used[triangles[i, k]] = True
+    return triangles, neighbors, out_region, out_area, bfaces, markers, used
