@@ -515,6 +515,13 @@ def test_orient2d_error_bound_covers_observed_rounding_errors():
     assert worst > 1.0
 
 
+def tame_floats(lo, hi):
+    """Floats in [lo, hi] with tiny magnitudes replaced by 0: the exact kernels are exact
+    for magnitudes within ~1e290 (orient2d) / 1e134 (incircle) of each other in one call
+    (module docstring); a subnormal next to 1.0 is outside that range."""
+    return st.floats(min_value=lo, max_value=hi).map(lambda v: 0.0 if abs(v) < 1e-100 else v)
+
+
 orient_coord = st.floats(min_value=-1e100, max_value=1e100).map(
     lambda v: 0.0 if abs(v) < 1e-100 else v)
 
@@ -527,8 +534,8 @@ def test_orient2d_hypothesis_arbitrary(args):
 
 @HYP
 @given(
-    st.lists(st.floats(min_value=-1e3, max_value=1e3), min_size=4, max_size=4),
-    st.floats(min_value=-3.0, max_value=4.0),
+    st.lists(tame_floats(-1e3, 1e3), min_size=4, max_size=4),
+    tame_floats(-3.0, 4.0),  # a subnormal t put 1e-313 next to 1.0 (out of range)
     st.integers(min_value=-3, max_value=3),
     st.integers(min_value=-3, max_value=3),
     st.sampled_from([1.0, 1e6, 1e15, 2.0**-40, 2.0**400]),
@@ -750,10 +757,10 @@ def test_incircle_hypothesis_arbitrary(args):
 
 @HYP
 @given(
-    st.floats(min_value=-1e3, max_value=1e3),
-    st.floats(min_value=-1e3, max_value=1e3),
+    tame_floats(-1e3, 1e3),
+    tame_floats(-1e3, 1e3),
     st.floats(min_value=1e-3, max_value=1e3),
-    st.lists(st.floats(min_value=0.0, max_value=2 * math.pi), min_size=4, max_size=4),
+    st.lists(tame_floats(0.0, 2 * math.pi), min_size=4, max_size=4),
     st.integers(min_value=-3, max_value=3),
     st.integers(min_value=-3, max_value=3),
     st.sampled_from([1.0, 1e6, 1e15, 2.0**-30, 2.0**200]),
