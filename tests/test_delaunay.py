@@ -282,3 +282,19 @@ def test_pure_python_kernels_agree(tmp_path):
     subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=300)
     pts = np.random.default_rng(1).random((40, 2))
     assert triangle_set(np.load(tmp_path / "t.npy")) == triangle_set(delmesh.delaunay(pts))
+
+
+@pytest.mark.parametrize("switches", ["", "p", "pq"])
+def test_magnitudes_beyond_the_exact_range_are_refused(switches):
+    """1e-300 next to 1.0: the exact predicates' products would underflow (a wrong sign,
+    a wrong mesh), so the input is refused with a clear message instead."""
+    pts = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [1e-300, 0.5]], float)
+    src = pts if not switches else {"vertices": pts, "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
+    with pytest.raises(InvalidInputError, match="magnitude"):
+        delmesh.triangulate(src, switches)
+    # the same shape at a uniform tiny scale is fine (magnitudes close to each other)
+    tiny = pts.copy()
+    tiny[4, 0] = 0.5
+    tiny *= 1e-300
+    src = tiny if not switches else {"vertices": tiny, "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
+    assert len(delmesh.triangulate(src, switches).cells) == 4

@@ -19,6 +19,7 @@ from .kernels import constrain as _constrain
 from .kernels import delaunay as _delaunay
 from .kernels import extract as _extract
 from .kernels.sort import gather_rows, hilbert_levels, hilbert_order
+from .triangulation import check_exact_range
 
 
 HELPER_MARKER = -(2**62)  # segment marker of -r scaffolding edges (see mesher.read_mesh_input)
@@ -221,6 +222,7 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     n = len(pts)
     if n < 3:
         raise DegenerateInputError(f"need at least 3 points to triangulate, got {n}")
+    check_exact_range(pts)
     order = hilbert_order(pts, hilbert_levels(n))
     sorted_pts = gather_rows(pts, order)
     tv, tw, mk, n_tri, dup_internal, status = _delaunay.triangulate_sorted(sorted_pts)

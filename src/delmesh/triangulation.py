@@ -16,7 +16,7 @@ import numpy as np
 from .errors import DegenerateInputError, InvalidInputError
 from .kernels import delaunay as _delaunay
 from .kernels import extract as _extract
-from .kernels.sort import gather_rows, hilbert_levels, hilbert_order
+from .kernels.sort import gather_rows, hilbert_levels, hilbert_order, magnitude_range
 
 
 def validate_points(points, name: str = "points") -> np.ndarray:
@@ -46,6 +46,22 @@ def validate_points(points, name: str = "points") -> np.ndarray:
             f"({int((~finite).sum())} such points)"
         )
     return arr
+
+
+# The exact predicates are exact when the nonzero coordinate magnitudes of one input lie
+# within ~1e134 of each other (kernels/predicates.py); beyond that products underflow.
+EXACT_RANGE = 1e130
+
+
+def check_exact_range(points: np.ndarray, name: str = "points") -> None:
+    """Raise InvalidInputError if the (n, 2) float64 points mix magnitudes too far apart
+    for exact arithmetic (a coordinate of 1e-300 next to 1.0): the mesh could be wrong."""
+    small, big = magnitude_range(points)
+    if big > 0.0 and big / small > EXACT_RANGE:
+        raise InvalidInputError(
+            f"{name}: coordinates range in magnitude from {small:.3g} to {big:.3g}, more than "
+            f"{EXACT_RANGE:.0e} apart, beyond the exact predicates' range; round the tiny "
+            f"coordinates to 0")
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,6 +127,7 @@ def triangulate_points(points, *, warn_duplicates: bool = True) -> PointTriangul
     n = pts.shape[0]
     if n < 3:
         raise DegenerateInputError(f"need at least 3 points to triangulate, got {n}")
+    check_exact_range(pts)
     order = hilbert_order(pts, hilbert_levels(n))
     sorted_pts = gather_rows(pts, order)
     tri_vertex, twin, edge_mark, n_tri, dup_internal, status = _delaunay.triangulate_sorted(sorted_pts)
