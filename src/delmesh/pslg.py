@@ -13,13 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import DegenerateInputError, InvalidInputError
+from .errors import InvalidInputError
 from .kernels import carve as _carve
 from .kernels import constrain as _constrain
-from .kernels import delaunay as _delaunay
 from .kernels import extract as _extract
-from .kernels.sort import gather_rows, hilbert_levels, hilbert_order
-from .triangulation import check_exact_range
+from .triangulation import delaunay_in_hilbert_order
 
 
 HELPER_MARKER = -(2**62)  # segment marker of -r scaffolding edges (see mesher.read_mesh_input)
@@ -220,19 +218,7 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     pslg.validate()
     pts = pslg.points
     n = len(pts)
-    if n < 3:
-        raise DegenerateInputError(f"need at least 3 points to triangulate, got {n}")
-    check_exact_range(pts)
-    order = hilbert_order(pts, hilbert_levels(n))
-    sorted_pts = gather_rows(pts, order)
-    tv, tw, mk, n_tri, dup_internal, status = _delaunay.triangulate_sorted(sorted_pts)
-    if status == 1:
-        n_distinct = len(np.unique(pts, axis=0))
-        if n_distinct < 3:
-            raise DegenerateInputError(f"need at least 3 distinct points, got {n_distinct}")
-        raise DegenerateInputError(f"all {n} points are collinear: there is no triangle")
-    if status != 0:
-        raise RuntimeError("point location failed; please report this input as a bug")
+    order, sorted_pts, tv, tw, mk, n_tri, dup_internal = delaunay_in_hilbert_order(pts)
     rank = np.empty(n, dtype=np.int64)
     rank[order] = np.arange(n)
     rep_internal = np.where(dup_internal >= 0, dup_internal, np.arange(n))

@@ -16,7 +16,7 @@ import numpy as np
 from .errors import DegenerateInputError, InvalidInputError
 from .kernels import delaunay as _delaunay
 from .kernels import extract as _extract
-from .kernels.sort import gather_rows, hilbert_levels, hilbert_order, magnitude_range
+from .kernels.sort import hilbert_levels, magnitude_range
 
 
 def validate_points(points, name: str = "points") -> np.ndarray:
@@ -117,20 +117,20 @@ class PointTriangulation:
         return int((self.duplicate_of >= 0).sum())
 
 
-def triangulate_points(points, *, warn_duplicates: bool = True) -> PointTriangulation:
-    """Delaunay triangulation of (n, 2) points; exact duplicates are merged (with a warning).
+def delaunay_in_hilbert_order(pts: np.ndarray):
+    """Delaunay triangulation of validated (n, 2) float64 points in Hilbert order.
 
-    Raises InvalidInputError for bad arrays and DegenerateInputError when fewer than
-    three distinct points remain or all points are collinear.
+    Returns (order (n,) int64, sorted points (n, 2), tri_vertex, twin, edge_mark,
+    n_triangles, duplicate_of (n,) int64 in internal numbering). Raises
+    DegenerateInputError (fewer than three distinct points, all collinear) and
+    InvalidInputError (magnitudes beyond the exact range).
     """
-    pts = validate_points(points)
-    n = pts.shape[0]
+    n = len(pts)
     if n < 3:
         raise DegenerateInputError(f"need at least 3 points to triangulate, got {n}")
     check_exact_range(pts)
-    order = hilbert_order(pts, hilbert_levels(n))
-    sorted_pts = gather_rows(pts, order)
-    tri_vertex, twin, edge_mark, n_tri, dup_internal, status = _delaunay.triangulate_sorted(sorted_pts)
+    (order, sorted_pts, tri_vertex, twin, edge_mark, n_tri, dup_internal,
+     status) = _delaunay.triangulate_in_hilbert_order(pts, hilbert_levels(n))
     if status == 1:
         # the kernel stopped early; count the distinct points here (rare path)
         n_distinct = len(np.unique(pts, axis=0))
@@ -144,6 +144,18 @@ def triangulate_points(points, *, warn_duplicates: bool = True) -> PointTriangul
         )
     if status != 0:  # a located point was found in no triangle: a bug, not bad input
         raise RuntimeError("point location failed; please report this input as a bug")
+    return order, sorted_pts, tri_vertex, twin, edge_mark, int(n_tri), dup_internal
+
+
+def triangulate_points(points, *, warn_duplicates: bool = True) -> PointTriangulation:
+    """Delaunay triangulation of (n, 2) points; exact duplicates are merged (with a warning).
+
+    Raises InvalidInputError for bad arrays and DegenerateInputError when fewer than
+    three distinct points remain or all points are collinear.
+    """
+    pts = validate_points(points)
+    n = pts.shape[0]
+    order, _, tri_vertex, twin, edge_mark, n_tri, dup_internal = delaunay_in_hilbert_order(pts)
     duplicate_of = np.full(n, -1, dtype=np.int64)
     is_dup = dup_internal >= 0
     duplicate_of[order[is_dup]] = order[dup_internal[is_dup]]

@@ -20,6 +20,7 @@ arrays are allocated once and never grow here.
 import numpy as np
 
 from ._config import helper, kernel
+from .sort import gather_rows, hilbert_order
 from .predicates import incircle, orient2d
 from .trimesh import (
     GHOST,
@@ -323,3 +324,14 @@ def triangulate_sorted(points):
             return tri_vertex, twin, edge_mark, n_tri, duplicate_of, 2
         stack = np.empty(2 * stack.shape[0] + n_tri + 8, dtype=np.int64)  # code 1: too small
     return tri_vertex, twin, edge_mark, n_tri, duplicate_of, 0
+
+
+@kernel
+def triangulate_in_hilbert_order(points, levels):
+    """Sort (n, 2) float64 points along the Hilbert curve (``levels`` deep) and
+    triangulate them: (order, sorted points, then triangulate_sorted's six results).
+    One call instead of three: on small inputs the calls cost more than the sort."""
+    order = hilbert_order(points, levels)
+    sorted_points = gather_rows(points, order)
+    tri_vertex, twin, edge_mark, n_tri, duplicate_of, status = triangulate_sorted(sorted_points)
+    return order, sorted_points, tri_vertex, twin, edge_mark, n_tri, duplicate_of, status

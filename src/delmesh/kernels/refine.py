@@ -18,9 +18,9 @@ The loop (Shewchuk's formulation of Ruppert's algorithm):
    the circumcentre, or the off-centre on the way from the shortest edge's midpoint to
    it (Ungor 2004): the point at which the shortest edge would see an angle exactly the
    bound. Locate it by a straight walk from the triangle. If the walk meets a segment,
-   or the point lies inside the diametral circle of a subsegment on the boundary of its
-   insertion cavity (previewed by the triangles whose circumcircles hold it), split those
-   subsegments instead and keep the triangle for later. Otherwise insert it.
+   split that instead and keep the triangle for later. Otherwise insert the point; if it
+   lies inside the diametral circle (lens) of a subsegment in its link (the boundary of
+   its insertion cavity), undo the insertion and split those subsegments instead.
 3. Triangles whose smallest angle sits between two segments (a small input angle)
    are not refined for quality: nothing inside the wedge can fix them.
 
