@@ -63,7 +63,7 @@ def main() -> None:
             theirs.append(t2 - t1)
             ratios.append((t1 - t0) / (t2 - t1))
         m, mt = len(out["triangles"]), len(ref["triangles"])
-        print(f"{name:<26}{statistics.median(ours):>11.3f}{statistics.median(theirs):>12.3f}"
+        print(f"{name:<26}{statistics.median(ours):>11.4g}{statistics.median(theirs):>12.4g}"
               f"{statistics.median(ratios):>11.2f}x{m:>11}{mt:>11}{m / mt:>12.3f}x")
 
 
