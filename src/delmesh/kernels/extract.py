@@ -6,7 +6,7 @@ Half-edge ``3t + k`` runs from vertex k to vertex k + 1, so it is opposite verte
 """
 import numpy as np
 
-from ._config import kernel
+from ._config import helper, kernel
 from .trimesh import DEAD, is_ghost, next_edge
 
 
@@ -35,9 +35,16 @@ def number_kept_triangles(tri_vertex, n_triangles, keep):
     return new_id, m
 
 
+@helper
+def _label(order, v):
+    """Output number of internal vertex v: order[v] for the input vertices (sorted along
+    the Hilbert curve), v itself for vertices added later (their numbers follow on)."""
+    return order[v] if v < order.shape[0] else v
+
+
 @kernel
-def triangles_and_neighbors(tri_vertex, twin, new_id, m, vertex_label):
-    """(m, 3) int64 triangles with vertices relabelled by ``vertex_label``, and (m, 3) neighbours."""
+def triangles_and_neighbors(tri_vertex, twin, new_id, m, order):
+    """(m, 3) int64 triangles with vertices relabelled (see _label), and (m, 3) neighbours."""
     triangles = np.empty((m, 3), dtype=np.int64)
     neighbors = np.empty((m, 3), dtype=np.int64)
     for t in range(new_id.shape[0]):
@@ -46,7 +53,7 @@ def triangles_and_neighbors(tri_vertex, twin, new_id, m, vertex_label):
             continue
         for k in range(3):
             e = 3 * t + k
-            triangles[i, k] = vertex_label[tri_vertex[e]]
+            triangles[i, k] = _label(order, tri_vertex[e])
             # half-edge k is opposite vertex (k + 2) % 3
             neighbors[i, (k + 2) % 3] = new_id[twin[e] // 3]
     return triangles, neighbors
@@ -105,16 +112,19 @@ def hull_cycle(tri_vertex, twin, n_triangles, n_vertices):
 
 
 @kernel
-def boundary_faces(tri_vertex, twin, edge_mark, new_id, vertex_label, marker_of_id, point_markers):
+def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker_of_id, point_markers):
     """Boundary faces of a carved mesh and Triangle's boundary markers.
 
     A boundary face is a constrained edge with a live triangle on at least one side
     (each interior one once), or an unconstrained edge between a live triangle and a
-    carved or ghost one (hull edges kept by -c). ``marker_of_id[id]`` is the input marker
-    of segment id (id 0: no segment, marker 0). Markers: an edge on the mesh boundary
-    whose marker is 0 gets 1. Vertex markers (``point_markers``, output numbering,
-    updated in place): a nonzero input marker is kept; otherwise a vertex on a boundary
-    face takes its marker, faces with a nonzero input marker taking precedence.
+    carved or ghost one (hull edges kept by -c). new_id and neighbors as made by
+    triangles_and_neighbors (whether the other side is live is read from neighbors, in
+    order, rather than from new_id at random); vertices relabelled as there.
+    ``marker_of_id[id]`` is the input marker of segment id (id 0: no segment, marker 0).
+    Markers: an edge on the mesh boundary whose marker is 0 gets 1. Vertex markers
+    (``point_markers``, output numbering, updated in place): a nonzero input marker is
+    kept; otherwise a vertex on a boundary face takes its marker, faces with a nonzero
+    input marker taking precedence.
 
     Returns bfaces (k, 2) int64 (oriented with a live triangle on the left) and
     markers (k,) int64.
@@ -123,9 +133,10 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, vertex_label, marker_of_
     is_bface = np.zeros(n_half, dtype=np.bool_)
     count = 0
     for e in range(n_half):
-        if new_id[e // 3] < 0:
+        i = new_id[e // 3]
+        if i < 0:
             continue
-        other_live = new_id[twin[e] // 3] >= 0
+        other_live = neighbors[i, (e % 3 + 2) % 3] >= 0
         if not other_live or (edge_mark[e] != 0 and e < twin[e]):
             is_bface[e] = True
             count += 1
@@ -136,11 +147,11 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, vertex_label, marker_of_
     for e in range(n_half):
         if not is_bface[e]:
             continue
-        bfaces[j, 0] = vertex_label[tri_vertex[e]]
-        bfaces[j, 1] = vertex_label[tri_vertex[next_edge(e)]]
+        bfaces[j, 0] = _label(order, tri_vertex[e])
+        bfaces[j, 1] = _label(order, tri_vertex[next_edge(e)])
         m = marker_of_id[edge_mark[e]]
         explicit[j] = m != 0
-        if m == 0 and new_id[twin[e] // 3] < 0:
+        if m == 0 and neighbors[new_id[e // 3], (e % 3 + 2) % 3] < 0:
             m = 1
         markers[j] = m
         j += 1
@@ -169,13 +180,8 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
     bounds (m,) float64, bfaces (k, 2) int64, bface markers (k,) int64 and used
     (n_points,) bool (vertex of some triangle).
     """
-    n = order.shape[0]
-    label = np.empty(n_points, dtype=np.int64)
-    label[:n] = order
-    for i in range(n, n_points):
-        label[i] = i
     new_id, m = number_kept_triangles(tri_vertex, n_tri, keep)
-    triangles, neighbors = triangles_and_neighbors(tri_vertex, twin, new_id, m, label)
+    triangles, neighbors = triangles_and_neighbors(tri_vertex, twin, new_id, m, order)
     out_region = np.empty(m)
     out_area = np.empty(m)
     for t in range(n_tri):
@@ -183,7 +189,8 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
         if i >= 0:
             out_region[i] = region_attr[t]
             out_area[i] = region_area[t]
-    bfaces, markers = boundary_faces(tri_vertex, twin, edge_mark, new_id, label, marker_of_id, point_markers)
+    bfaces, markers = boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker_of_id,
+                                     point_markers)
     used = np.zeros(n_points, dtype=np.bool_)
     for i in range(m):
         for k in range(3):
