@@ -411,6 +411,61 @@ def area_demand(points, tri_vertex, n_tri, live, region_area, max_area, use_regi
     return total
 
 
+@helper
+def _count_marked(edge_mark, n_tri):
+    """Constrained half-edges among the first n_tri triangles."""
+    count = 0
+    for e in range(3 * n_tri):
+        if edge_mark[e] != 0:
+            count += 1
+    return count
+
+
+@helper
+def _encroached_initially(points, tri_vertex, edge_mark, state, n_tri, lens, enc):
+    """Write the subsegments encroached by the opposite vertex of a live triangle into
+    enc (room for every constrained half-edge); returns their count."""
+    n_enc = 0
+    for e in range(3 * n_tri):
+        if edge_mark[e] == 0 or state[e // 3] != LIVE:
+            continue
+        u = tri_vertex[e]
+        v = tri_vertex[next_edge(e)]
+        if _sees_obtuse(points, u, v, tri_vertex[prev_edge(e)], lens):
+            enc[n_enc, 0] = u
+            enc[n_enc, 1] = v
+            n_enc += 1
+    return n_enc
+
+
+@helper
+def _queue_initially(points, tri_vertex, edge_mark, state, max_area_of, n_tri, sin2, max_area, use_local_area,
+                     entries, meta, size_field, size_box, vertex_segment, seg_ends, cluster_corners, n_input):
+    """Set the queue's reference length (the longest edge of a live triangle) and queue
+    the bad live triangles; the caller keeps room for n_tri pushes."""
+    longest = 0.0
+    for t in range(n_tri):
+        if state[t] == LIVE:
+            for k in range(3):
+                u = tri_vertex[3 * t + k]
+                v = tri_vertex[3 * t + (k + 1) % 3]
+                longest = max(longest, (points[u, 0] - points[v, 0]) ** 2 + (points[u, 1] - points[v, 1]) ** 2)
+    meta[Q_REF_EXP] = math.frexp(longest)[1]
+    for t in range(n_tri):
+        if state[t] == LIVE:
+            _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, t, sin2, max_area, use_local_area,
+                          entries, meta, size_field, size_box, vertex_segment, seg_ends, cluster_corners, n_input)
+
+
+@helper
+def _set_vertex_edges(tri_vertex, n_tri, vertex_edge):
+    """One outgoing half-edge per vertex, preferring real triangles to ghosts."""
+    for e in range(3 * n_tri):
+        v = tri_vertex[e]
+        if v >= 0 and (vertex_edge[v] < 0 or not is_ghost(tri_vertex, e // 3)):
+            vertex_edge[v] = e
+
+
 @kernel
 def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
            state, region, max_area_of, seg_ends, corner_angle,
@@ -451,10 +506,7 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     cluster_corners = corner_angle
     if not (corner_angle[:n_input] < cluster_angle).any():
         cluster_corners = corner_angle[:0]
-    for e in range(3 * n_tri):
-        v = tri_vertex[e]
-        if v >= 0 and (vertex_edge[v] < 0 or not is_ghost(tri_vertex, e // 3)):
-            vertex_edge[v] = e
+    _set_vertex_edges(tri_vertex, n_tri, vertex_edge)
     # queues: bad triangles as (t, a, b, c) to detect stale entries; subsegments as (u, v)
     entries, meta = _queue_new(n_tri)
     enc = np.empty((4 * ROOM, 2), dtype=np.int64)
@@ -467,34 +519,15 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     # alone only a Steiner point beyond a segment forces a split (as in Triangle).
     check_segments = has_quality or conforming
 
-    # initial queues
+    # initial queues (filled by helpers: as loops here, the arrays reassigned around them
+    # would be reference-counted at every iteration)
     if check_segments:
-        for e in range(3 * n_tri):
-            if edge_mark[e] == 0 or state[e // 3] != LIVE:
-                continue
-            u = tri_vertex[e]
-            v = tri_vertex[next_edge(e)]
-            w = tri_vertex[prev_edge(e)]
-            if _sees_obtuse(points, u, v, w, lens):
-                enc = _grow_2d(enc, n_enc)
-                enc[n_enc, 0] = u
-                enc[n_enc, 1] = v
-                n_enc += 1
-    longest = 0.0
-    for t in range(n_tri):
-        if state[t] == LIVE:
-            for k in range(3):
-                u = tri_vertex[3 * t + k]
-                v = tri_vertex[3 * t + (k + 1) % 3]
-                longest = max(longest, (points[u, 0] - points[v, 0]) ** 2 + (points[u, 1] - points[v, 1]) ** 2)
-    meta[Q_REF_EXP] = math.frexp(longest)[1]
+        enc = np.empty((max(4 * ROOM, _count_marked(edge_mark, n_tri) + ROOM), 2), dtype=np.int64)
+        n_enc = _encroached_initially(points, tri_vertex, edge_mark, state, n_tri, lens, enc)
     # n_tri pushes fill at most n_tri / BLOCK blocks plus one started block per class
     entries = _queue_reserve(entries, meta, n_tri // BLOCK + N_BUCKETS + 1)
-    for t in range(n_tri):
-        if state[t] == LIVE:
-            _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, t, sin2, max_area,
-                                    use_local_area, entries, meta, size_field, size_box,
-                                    vertex_segment, seg_ends, cluster_corners, n_input)
+    _queue_initially(points, tri_vertex, edge_mark, state, max_area_of, n_tri, sin2, max_area, use_local_area,
+                     entries, meta, size_field, size_box, vertex_segment, seg_ends, cluster_corners, n_input)
 
     if max_steiner >= 0:
         budget = max_steiner
