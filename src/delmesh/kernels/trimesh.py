@@ -326,27 +326,3 @@ def unsplit_edge(tri_vertex, twin, edge_mark, e, f, t3, t4):
     edge_mark[prev_edge(e)] = mark_ca
     edge_mark[next_edge(f)] = mark_ad
     edge_mark[prev_edge(f)] = mark_db
-
-
-@kernel
-def vertex_edges(tri_vertex, twin, n_triangles, n_vertices):
-    """For each vertex, one half-edge leaving it: (n_vertices,) int64, -1 if unused.
-
-    For a vertex on the hull the half-edge chosen is the one whose clockwise neighbour
-    (``twin[e]``'s triangle) is a ghost, so that rotating with ``onext`` from it visits
-    the real triangles in counterclockwise order before reaching the ghosts.
-    """
-    out = np.full(n_vertices, -1, dtype=np.int64)
-    for e in range(3 * n_triangles):
-        v = tri_vertex[e]
-        if v < 0:
-            continue
-        t = e // 3
-        if tri_vertex[3 * t] == DEAD or is_ghost(tri_vertex, t):
-            continue
-        if out[v] < 0:
-            out[v] = e
-        # prefer the half-edge whose twin lies in a ghost: the start of the fan
-        if is_ghost(tri_vertex, twin[e] // 3):
-            out[v] = e
-    return out
