@@ -161,8 +161,8 @@ def _index_block(value, name: str, width: int) -> np.ndarray:
         return np.zeros((0, width), np.int64)
     if arr.ndim != 2 or arr.shape[1] != width:
         raise InvalidInputError(f"{name}: expected shape (k, {width}), got {arr.shape}")
-    if not np.issubdtype(arr.dtype, np.integer):
-        if not (np.issubdtype(arr.dtype, np.floating) and np.isfinite(arr).all() and (arr == np.round(arr)).all()):
+    if arr.dtype.kind not in "iu":
+        if not (arr.dtype.kind == "f" and np.isfinite(arr).all() and (arr == np.round(arr)).all()):
             raise InvalidInputError(f"{name}: expected integer indices, got dtype {arr.dtype}")
     return np.ascontiguousarray(arr, dtype=np.int64)
 
@@ -194,11 +194,12 @@ def _column_block(value, n: int, name: str, dtype) -> np.ndarray:
         arr = arr.reshape(-1, 1)
     if arr.ndim != 2 or arr.shape[0] != n:
         raise InvalidInputError(f"{name}: expected {n} rows, got shape {arr.shape}")
-    if not np.issubdtype(arr.dtype, np.number):
+    # dtype kinds rather than np.issubdtype (a microsecond a call, on every small input)
+    if arr.dtype.kind not in "iuf":
         raise InvalidInputError(f"{name}: expected numbers, got dtype {arr.dtype}")
-    if np.issubdtype(dtype, np.floating) and not np.isfinite(arr).all():
+    if np.dtype(dtype).kind == "f" and arr.dtype.kind == "f" and not np.isfinite(arr).all():
         raise InvalidInputError(f"{name}: non-finite values")
-    if np.issubdtype(dtype, np.integer) and np.issubdtype(arr.dtype, np.floating):
+    if np.dtype(dtype).kind in "iu" and arr.dtype.kind == "f":
         if not (np.isfinite(arr).all() and (arr == np.round(arr)).all()):
             raise InvalidInputError(f"{name}: expected integers")
     return np.ascontiguousarray(arr, dtype=dtype)

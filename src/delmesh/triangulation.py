@@ -29,12 +29,11 @@ def validate_points(points, name: str = "points") -> np.ndarray:
         arr = np.asarray(points)
     except Exception as exc:  # ragged lists and the like
         raise InvalidInputError(f"{name}: cannot be read as an array ({exc})") from None
-    if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
-        raise InvalidInputError(f"{name}: expected real numbers, got dtype {arr.dtype}")
-    if np.iscomplexobj(arr):
+    kind = arr.dtype.kind  # (dtype kinds: np.issubdtype costs a microsecond a call)
+    if kind == "c":
         raise InvalidInputError(f"{name}: complex coordinates are not allowed")
-    if arr.dtype == bool:
-        raise InvalidInputError(f"{name}: expected real numbers, got dtype bool")
+    if kind not in "iuf":
+        raise InvalidInputError(f"{name}: expected real numbers, got dtype {arr.dtype}")
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise InvalidInputError(f"{name}: expected shape (n, 2), got {arr.shape}")
     arr = np.ascontiguousarray(arr, dtype=np.float64)
