@@ -658,6 +658,71 @@ def test_conforming_delaunay_on_sample_files(name, base, extra):
     _assert_boundary_conforming(grid, f"{name} -{base + extra}")
 
 
+def _star(n, seed):
+    rng = np.random.default_rng(seed)
+    t = np.sort(rng.random(n)) * 2 * np.pi
+    r = 0.4 + rng.random(n)
+    xy = np.column_stack([r * np.cos(t), r * np.sin(t)])
+    return {"vertices": xy, "segments": np.column_stack([np.arange(n), np.roll(np.arange(n), -1)])}
+
+
+def _segments_covered(grid, src):
+    """Every input segment is covered by boundary faces lying on it (lengths add up)."""
+    pts, faces = grid.points, grid.bfaces
+    for a, b in np.asarray(src["segments"]):
+        A, B = np.asarray(src["vertices"][a], float), np.asarray(src["vertices"][b], float)
+        d = B - A
+        L2 = d @ d
+        pu, pv = pts[faces[:, 0]] - A, pts[faces[:, 1]] - A
+        off = np.abs(pu[:, 0] * d[1] - pu[:, 1] * d[0]) + np.abs(pv[:, 0] * d[1] - pv[:, 1] * d[0])
+        on = off <= 1e-9 * L2
+        tu, tv = pu[on] @ d / L2, pv[on] @ d / L2
+        lo, hi = np.clip(np.minimum(tu, tv), 0, 1), np.clip(np.maximum(tu, tv), 0, 1)
+        assert abs(np.sum(np.maximum(hi - lo, 0)) - 1) <= 1e-9, f"segment {(a, b)} not covered"
+
+
+@pytest.mark.parametrize("src", [pytest.param(_star(n, seed), id=f"star{n}-{seed}")
+                                 for n, seed in ((12, 0), (60, 1), (300, 2))]
+                         + [pytest.param(name, id=name) for name, _ in SAMPLES])
+def test_segment_splitting_gives_a_delaunay_mesh(src):
+    """-s: segments forced in by splitting, so that the mesh of the domain is Delaunay (all
+    its interior edges, segments included, locally Delaunay, exactly), every input segment
+    is covered by mesh edges, and the area is the domain's. Steiner points: as Triangle's
+    -s on the sample files; on the star polygons at most Triangle's (Triangle makes the
+    segments edges of the Delaunay triangulation of all vertices, outside included, before
+    carving; delmesh asks it of the domain, as its -D does)."""
+    if isinstance(src, str):
+        base = dict(SAMPLES)[src]
+        switches = base.replace("p", "ps")
+        grid = delmesh.triangulate(DATA / f"{src}.poly", switches)
+        ref = triangle.triangulate(load_sample(src), switches)
+        n = len(load_sample(src)["vertices"])
+        cdt = delmesh.triangulate(DATA / f"{src}.poly", base)
+    else:
+        grid = delmesh.triangulate(src, "ps")
+        ref = triangle.triangulate(src, "ps")
+        n = len(src["vertices"])
+        _segments_covered(grid, src)
+        cdt = delmesh.triangulate(src, "p")
+    assert exact_non_delaunay(grid, constrained=False) == []
+    assert admissibility_offenders(grid).ok
+    assert np.isclose(np.abs(grid.cell_areas).sum(), np.abs(cdt.cell_areas).sum(), rtol=1e-12)
+    ours, theirs = len(grid.points) - n, len(ref["vertices"]) - n
+    if isinstance(src, str):
+        assert abs(ours - theirs) <= max(2, 0.15 * theirs), (ours, theirs)
+    else:
+        assert ours <= 1.15 * theirs + 2, (ours, theirs)
+
+
+def test_segment_splitting_star_polygon_needs_splits():
+    """The star polygons' CDTs are not Delaunay (a boundary segment is no Delaunay edge
+    of the vertices), so -s has to split."""
+    for n, seed in ((60, 1), (300, 2)):
+        src = _star(n, seed)
+        assert len(delmesh.triangulate(src, "ps").points) > n
+        assert len(delmesh.triangulate(src, "p").points) == n
+
+
 @pytest.mark.parametrize("switches", ["pqD", "pq30DA", "pDa0.01", "pq33Da"])
 def test_conforming_delaunay_with_interfaces_and_holes(switches):
     grid = delmesh.triangulate(TWO_REGIONS, switches)

@@ -41,10 +41,7 @@ class Report:
 # Switches whose stage does not exist yet, with the reason shown to the user. (-i -F -l
 # choose Triangle's algorithm for the same Delaunay triangulation and -X turns off exact
 # arithmetic: delmesh has one algorithm and is always exact, so they are accepted.)
-_NOT_YET = {
-    "segment_splitting": "-s (forcing segments in by splitting them instead of a constrained "
-                         "Delaunay triangulation; -D gives a conforming mesh)",
-}
+_NOT_YET: dict[str, str] = {}  # none at present
 
 
 _DEFAULTS = Options()
@@ -412,6 +409,7 @@ def _refinement(options: Options, size=None, points=None) -> Refinement | None:
         or options.max_area is not None
         or options.area_constraints_from_input
         or options.conforming_delaunay
+        or (options.segment_splitting and options.pslg)
         or size is not None
     )
     if not wanted:
@@ -424,8 +422,12 @@ def _refinement(options: Options, size=None, points=None) -> Refinement | None:
         max_area=options.max_area if options.max_area is not None else -1.0,
         region_areas=options.area_constraints_from_input,
         max_steiner=options.max_steiner if options.max_steiner is not None else -1,
-        no_steiner=options.no_steiner_on_boundary,
+        # -s: segments are forced in by splitting them until every piece is an edge of the
+        # Delaunay triangulation (so every triangle is Delaunay); -Y does not stop that,
+        # as in Triangle.
+        no_steiner=0 if options.segment_splitting and options.pslg else options.no_steiner_on_boundary,
         conforming=options.conforming_delaunay,
+        segment_splitting=options.segment_splitting and options.pslg,
     )
 
 

@@ -400,6 +400,8 @@ class Options:
             out.append("-c only matters with -p: without segments the mesh already fills the convex hull")
         if self.ignore_holes and not self.pslg:
             out.append("-O only matters with -p: holes come from the .poly file")
+        if self.segment_splitting and not self.pslg:
+            out.append("-s only matters with -p: without segments there is nothing to split")
         if self.incremental and self.sweepline:
             out.append("-i and -F both given: only one triangulation algorithm can be used")
         if self.vertical_cuts and (self.incremental or self.sweepline):

@@ -108,7 +108,7 @@ class Refinement:
 
     min_angle degrees (0: no angle bound); max_area (<= 0: none); region_areas: honour
     the regions' maximum areas; max_steiner (< 0: no limit); no_steiner 0/1/2 (-Y/-YY);
-    conforming (-D).
+    conforming (-D); segment_splitting (-s).
     """
 
     min_angle: float = 0.0
@@ -117,6 +117,7 @@ class Refinement:
     max_steiner: int = -1
     no_steiner: int = 0
     conforming: bool = False
+    segment_splitting: bool = False  # -s: segments need only be Delaunay edges
     size_field: np.ndarray | None = None  # (ny, nx) maximum areas on a regular grid
     size_box: np.ndarray | None = None  # [x0, y0, dx, dy] of that grid
 
@@ -332,7 +333,7 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
             points_all, attrs_int, n_points, n, tv, tw, mk, n_tri, live, region_attr, region_area,
             seg_ends, corner_angle, float(refinement.min_angle), float(refinement.max_area),
             bool(refinement.region_areas), int(refinement.max_steiner), int(refinement.no_steiner),
-            bool(refinement.conforming), int(budget),
+            1 if refinement.conforming else (2 if refinement.segment_splitting else 0), int(budget),
             refinement.size_field if refinement.size_field is not None else np.zeros((0, 0)),
             refinement.size_box if refinement.size_box is not None else np.zeros(4),
         ))

@@ -35,7 +35,7 @@ import numpy as np
 from ._config import helper, kernel
 from .constrain import find_edge
 from .delaunay import legalize
-from .predicates import orient2d
+from .predicates import incircle, orient2d
 from .trimesh import (
     allocate,
     insert_in_triangle,
@@ -89,6 +89,25 @@ def _encroaches(ax, ay, bx, by, wx, wy, lens):
 def _sees_obtuse(points, a, b, w, lens):
     """True if vertex w encroaches the subsegment (a, b) (see _encroaches)."""
     return _encroaches(points[a, 0], points[a, 1], points[b, 0], points[b, 1], points[w, 0], points[w, 1], lens)
+
+
+@helper
+def _encroached_half(points, tri_vertex, twin, e, lens):
+    """True if the subsegment of half-edge e (in a live triangle) must be split because of
+    the apex of e's triangle: the apex encroaches it (lens >= 0, see _encroaches); or, with
+    lens < 0 (-s: segments only need to be Delaunay edges), the edge is not locally
+    Delaunay: the apex lies strictly inside the circumcircle of the triangle across e."""
+    u = tri_vertex[e]
+    v = tri_vertex[next_edge(e)]
+    w = tri_vertex[prev_edge(e)]
+    if lens >= 0.0:
+        return _sees_obtuse(points, u, v, w, lens)
+    x = tri_vertex[prev_edge(twin[e])]
+    if x < 0:
+        return False  # a hull edge is a Delaunay edge
+    # the triangle across e is (v, u, x), counterclockwise
+    return incircle(points[v, 0], points[v, 1], points[u, 0], points[u, 1],
+                    points[x, 0], points[x, 1], points[w, 0], points[w, 1]) > 0.0
 
 
 @kernel
@@ -422,18 +441,16 @@ def _count_marked(edge_mark, n_tri):
 
 
 @helper
-def _encroached_initially(points, tri_vertex, edge_mark, state, n_tri, lens, enc):
+def _encroached_initially(points, tri_vertex, twin, edge_mark, state, n_tri, lens, enc):
     """Write the subsegments encroached by the opposite vertex of a live triangle into
     enc (room for every constrained half-edge); returns their count."""
     n_enc = 0
     for e in range(3 * n_tri):
         if edge_mark[e] == 0 or state[e // 3] != LIVE:
             continue
-        u = tri_vertex[e]
-        v = tri_vertex[next_edge(e)]
-        if _sees_obtuse(points, u, v, tri_vertex[prev_edge(e)], lens):
-            enc[n_enc, 0] = u
-            enc[n_enc, 1] = v
+        if _encroached_half(points, tri_vertex, twin, e, lens):
+            enc[n_enc, 0] = tri_vertex[e]
+            enc[n_enc, 1] = tri_vertex[next_edge(e)]
             n_enc += 1
     return n_enc
 
@@ -481,8 +498,9 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     unused); corner_angle (n_input,) float64: smallest angle (radians) between two segments
     at each input vertex (inf: fewer than two); min_angle degrees (0: no quality test); max_area global (<= 0: none);
     use_local_area: honour max_area_of; max_steiner (< 0: none); no_steiner 0/1/2
-    (-Y: no splits of boundary segments / -YY: of any segment); conforming (-D: split
-    every encroached subsegment even without -q); budget: the safety limit on Steiner
+    (-Y: no splits of boundary segments / -YY: of any segment); conforming 0/1/2 (1, -D:
+    split every encroached subsegment even without -q; 2, -s: split every subsegment that
+    is not a Delaunay edge, which is all -s asks for without -q); budget: the safety limit on Steiner
     points (the caller estimates it from the area bounds); size_field (ny, nx) float64
     maximum areas sampled on a regular grid with origin and steps size_box = [x0, y0, dx,
     dy] (shape (0, 0): none), interpolated at triangle centroids; progress (2,) int64:
@@ -514,16 +532,22 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     stack = np.empty(4 * n_tri + 64, dtype=np.int64)
     hits = np.empty((16, 2), dtype=np.int64)  # encroached subsegments of one Steiner point
     has_quality = min_angle > 0.0
+    # conforming: 0 none, 1 -D (every subsegment Gabriel), 2 -s (every subsegment a
+    # Delaunay edge: lens -1 selects that test where no angle bound asks for more)
+    split_to_delaunay = conforming == 2
+    conforming = conforming == 1
     lens = math.cos(2.0 * math.radians(min_angle)) if has_quality and not conforming else 0.0
+    if split_to_delaunay and not has_quality:
+        lens = -1.0
     # Encroachment matters for the angle guarantee (-q) and for -D; with area bounds
     # alone only a Steiner point beyond a segment forces a split (as in Triangle).
-    check_segments = has_quality or conforming
+    check_segments = has_quality or conforming or split_to_delaunay
 
     # initial queues (filled by helpers: as loops here, the arrays reassigned around them
     # would be reference-counted at every iteration)
     if check_segments:
         enc = np.empty((max(4 * ROOM, _count_marked(edge_mark, n_tri) + ROOM), 2), dtype=np.int64)
-        n_enc = _encroached_initially(points, tri_vertex, edge_mark, state, n_tri, lens, enc)
+        n_enc = _encroached_initially(points, tri_vertex, twin, edge_mark, state, n_tri, lens, enc)
     # n_tri pushes fill at most n_tri / BLOCK blocks plus one started block per class
     entries = _queue_reserve(entries, meta, n_tri // BLOCK + N_BUCKETS + 1)
     _queue_initially(points, tri_vertex, edge_mark, state, max_area_of, n_tri, sin2, max_area, use_local_area,
@@ -635,8 +659,8 @@ def _after_insertion(points, tri_vertex, twin, edge_mark, state, max_area_of, ve
             if h < 0:
                 continue
             g = twin[h]
-            if (state[h // 3] == LIVE and _sees_obtuse(points, p, other, tri_vertex[prev_edge(h)], lens)) or (
-                    state[g // 3] == LIVE and _sees_obtuse(points, p, other, tri_vertex[prev_edge(g)], lens)):
+            if (state[h // 3] == LIVE and _encroached_half(points, tri_vertex, twin, h, lens)) or (
+                    state[g // 3] == LIVE and _encroached_half(points, tri_vertex, twin, g, lens)):
                 n_enc = _push_encroached(enc, n_enc, meta, p, other)
     if retry_bad >= 0 and state[retry_bad] == LIVE:
         # the bad triangle may have survived the split: queue it again (a stale entry is
@@ -787,8 +811,8 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
         live_f = state[f // 3] == LIVE
         if retry_bad < 0:
             # re-check: still encroached?
-            still = (live_e and _sees_obtuse(points, split_u, split_v, tri_vertex[prev_edge(e)], lens)) or (
-                live_f and _sees_obtuse(points, split_u, split_v, tri_vertex[prev_edge(f)], lens))
+            still = (live_e and _encroached_half(points, tri_vertex, twin, e, lens)) or (
+                live_f and _encroached_half(points, tri_vertex, twin, f, lens))
             if not still:
                 continue
         on_boundary = not (live_e and live_f)
@@ -1136,28 +1160,22 @@ def _examine_star(points, tri_vertex, twin, edge_mark, state, max_area_of, verte
                   size_field, size_box, vertex_segment, seg_ends, corner_angle, n_input):
     """Queue the bad triangles around the new vertex p and the subsegments p encroaches.
 
-    Never allocates: a push that finds no room sets meta[Q_OVERFLOW]; the caller then
-    grows the queues and examines the star again (a repeated entry is harmless).
-    Returns the new n_enc."""
+    Never allocates: the caller keeps room (see _star_fits); a push that finds none
+    after all sets meta[Q_OVERFLOW]. Returns the new n_enc."""
     start = vertex_edge[p]
     e = start
     for _ in range(tri_vertex.shape[0]):
         t = e // 3
-        if state[t] == LIVE and not is_ghost(tri_vertex, t):
-            _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, t, sin2, max_area,
-                                    use_local_area, entries, meta, size_field, size_box,
-                                    vertex_segment, seg_ends, corner_angle, n_input)
+        if not is_ghost(tri_vertex, t):
+            live = state[t] == LIVE
+            if live:
+                _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, t, sin2, max_area,
+                              use_local_area, entries, meta, size_field, size_box,
+                              vertex_segment, seg_ends, corner_angle, n_input)
             opposite = next_edge(e)  # the edge of t not incident to p
-            if check_segments and edge_mark[opposite] != 0:
-                u = tri_vertex[opposite]
-                v = tri_vertex[next_edge(opposite)]
-                if _sees_obtuse(points, u, v, p, lens):
-                    if n_enc >= enc.shape[0]:
-                        meta[Q_OVERFLOW] = 1
-                        continue
-                    enc[n_enc, 0] = u
-                    enc[n_enc, 1] = v
-                    n_enc += 1
+            if (check_segments and live and edge_mark[opposite] != 0
+                    and _encroached_half(points, tri_vertex, twin, opposite, lens)):  # p is its apex
+                n_enc = _push_encroached(enc, n_enc, meta, tri_vertex[opposite], tri_vertex[next_edge(opposite)])
         e = twin[prev_edge(e)]
         if e == start:
             break
