@@ -1086,3 +1086,116 @@ def test_regional_attributes_survive_refinement(switches):
     assert np.array_equal(grid.cell_regions, side)
     ref = triangle.triangulate({k: v for k, v in TWO_REGIONS.items() if k != "segment_markers"}, switches)
     assert set(np.unique(ref["triangle_attributes"]).tolist()) == set(np.unique(grid.cell_attributes).tolist())
+
+
+# ---------------------------------------------------------------------------
+# -r (refine an existing mesh), per-triangle areas, -u, size functions
+# ---------------------------------------------------------------------------
+
+def _areas(p):
+    """Areas of triangles given as (m, 3, 2) corner coordinates."""
+    u, v = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    return 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
+
+
+def _containing_input_triangle(points, triangles, xy):
+    """Index of the input triangle holding each point of xy (barycentric, with a tolerance)."""
+    p = points[triangles]  # (m, 3, 2)
+    out = np.full(len(xy), -1)
+    for k, (x, y) in enumerate(xy):
+        a, b, c = p[:, 0], p[:, 1], p[:, 2]
+        d = (b[:, 1] - c[:, 1]) * (a[:, 0] - c[:, 0]) + (c[:, 0] - b[:, 0]) * (a[:, 1] - c[:, 1])
+        l1 = ((b[:, 1] - c[:, 1]) * (x - c[:, 0]) + (c[:, 0] - b[:, 0]) * (y - c[:, 1])) / d
+        l2 = ((c[:, 1] - a[:, 1]) * (x - c[:, 0]) + (a[:, 0] - c[:, 0]) * (y - c[:, 1])) / d
+        inside = (l1 >= -1e-12) & (l2 >= -1e-12) & (1 - l1 - l2 >= -1e-12)
+        out[k] = int(np.flatnonzero(inside)[0]) if inside.any() else -1
+    return out
+
+
+@pytest.mark.parametrize("switches", ["ra", "rqa", "rq30a", "rpqa"])
+def test_refine_existing_mesh_bbox_sample(switches):
+    """-r on Triangle's bbox.1 (.node/.ele/.area): the input vertices keep their numbers,
+    the refined mesh covers the input mesh exactly, and every new triangle respects the
+    area bound of the input triangle it lies in (read from the .area file, -1: none)."""
+    src = triangle.load(str(DATA), "bbox.1")  # PyPI triangle's reader, independent of ours
+    pts, tris = src["vertices"], src["triangles"]
+    bounds = src["triangle_max_area"][:, 0]
+    grid = delmesh.triangulate(DATA / "bbox.1", switches)
+    n = len(pts)
+    assert np.array_equal(grid.points[:n], pts)  # numbers kept, new vertices appended
+    assert admissibility_offenders(grid).ok
+    area_in = _areas(pts[tris])
+    assert math.isclose(cell_areas(grid).sum(), area_in.sum(), rel_tol=1e-12)
+    owner = _containing_input_triangle(pts, tris, grid.points[grid.cells].mean(axis=1))
+    assert (owner >= 0).all()
+    limit = bounds[owner]
+    bounded = limit > 0
+    assert (cell_areas(grid)[bounded] <= limit[bounded] * (1 + 1e-12)).all()
+    assert len(grid.cells) > len(tris)  # the bounds ask for refinement
+    if "q" in switches:
+        bound = 30 if "q30" in switches else 20
+        segs = src.get("segments", np.zeros((0, 2), int))
+        assert_min_angle(grid, bound, n, segs, hull=True, what=f"bbox.1 -{switches}")
+    # the same through the compat dict, as PyPI triangle takes it
+    from delmesh.compat import triangle as compat
+
+    out = compat.triangulate(src, switches)
+    assert np.array_equal(out["vertices"][:n], pts)
+    assert len(out["triangles"]) == len(grid.cells)
+
+
+def test_refine_existing_mesh_per_triangle_max_area_from_dict():
+    """-ra with triangle_max_area given per triangle in the dict (no file)."""
+    from delmesh.compat import triangle as compat
+
+    pts = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    tris = np.array([[0, 1, 2], [0, 2, 3]])
+    out = compat.triangulate({"vertices": pts, "triangles": tris,
+                              "triangle_max_area": np.array([[0.01], [-1.0]])}, "ra")
+    p = out["vertices"][out["triangles"]]
+    area = _areas(p)
+    centroid = p.mean(axis=1)
+    lower = centroid[:, 0] > centroid[:, 1]  # inside triangle 0 (below the diagonal)
+    assert (area[lower] <= 0.01 * (1 + 1e-12)).all() and lower.sum() >= 50
+    # the unbounded half only gets what the split diagonal forces on it
+    assert (~lower).sum() < lower.sum() / 4 and area[~lower].max() > 0.03
+
+
+def test_user_test_unsuitable_callable():
+    """-u / unsuitable=: refine until no triangle is flagged (Triangle's triunsuitable,
+    as a vectorised Python callable)."""
+    square = {"vertices": np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float),
+              "segments": np.array([[0, 1], [1, 2], [2, 3], [3, 0]])}
+
+    def unsuitable(p0, p1, p2, area):
+        cx = (p0[..., 0] + p1[..., 0] + p2[..., 0]) / 3
+        return (cx < 0.5) & (area > 0.002)
+
+    grid = delmesh.triangulate(square, "pu", unsuitable=unsuitable)
+    p = grid.points[grid.cells]
+    assert not unsuitable(p[:, 0], p[:, 1], p[:, 2], cell_areas(grid)).any()
+    assert cell_areas(grid)[p.mean(axis=1)[:, 0] > 0.5].max() > 0.01  # the right half is not refined
+    assert admissibility_offenders(grid).ok
+    with pytest.raises(DelmeshError, match="-u needs a test"):
+        delmesh.triangulate(square, "pu")
+
+
+@pytest.mark.parametrize("switches", ["p", "pq30"])
+def test_size_function_bounds_the_area(switches):
+    """size=h(x, y): every triangle is at most the equilateral area of side h at its
+    centroid. h is linear here, so the kernel's bilinear samples of it are exact."""
+    square = {"vertices": np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float),
+              "segments": np.array([[0, 1], [1, 2], [2, 3], [3, 0]])}
+
+    def h(x, y):
+        return 0.02 + 0.2 * np.asarray(x)
+
+    grid = delmesh.triangulate(square, switches, size=h)
+    c = grid.points[grid.cells].mean(axis=1)
+    limit = np.sqrt(3) / 4 * h(c[:, 0], c[:, 1]) ** 2
+    assert (cell_areas(grid) <= limit * (1 + 1e-9)).all()
+    # graded: small triangles on the left, large ones on the right
+    left, right = c[:, 0] < 0.2, c[:, 0] > 0.8
+    assert np.median(cell_areas(grid)[right]) > 10 * np.median(cell_areas(grid)[left])
+    if "q" in switches:
+        assert_min_angle(grid, 30, 4, square["segments"], what="size function -pq30")
