@@ -638,3 +638,44 @@ def test_pslg_whose_exterior_eats_everything():
     with pytest.raises(delmesh.InvalidInputError, match="no triangle"):
         compat.triangulate(d, "p")
     assert_same_pslg_output(compat.triangulate(d, "pc"), pypi.triangulate(d, "pc"))
+
+
+# ---------------------------------------------------------------------------
+# refinement switches (issue 4): same keys, dtypes and columns as PyPI triangle
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("stem, switches", [
+    ("face", "pq"), ("face", "pq30a5"), ("A", "pqD"), ("A", "pq33Y"), ("A", "pqYY"),
+    pytest.param("double_hex", "pq30S20", marks=pytest.mark.filterwarnings("ignore:the Steiner point limit")),
+    ("face", "pqo2"), ("face", "pqAa"), ("box", "pcq30e"),
+    ("bbox.1", "rqa"), ("bbox.1", "ra"), ("A", "ps"), ("face", "pqn"),
+])
+def test_refinement_switches_keys_and_dtypes_match_pypi(stem, switches):
+    src = pypi.load(str(DATA), stem)
+    ours, theirs = compat.triangulate(src, switches), pypi.triangulate(src, switches)
+    assert set(ours) == set(theirs), (set(ours) ^ set(theirs))
+    for key in theirs:
+        assert ours[key].dtype == theirs[key].dtype, key
+        assert ours[key].shape[1:] == theirs[key].shape[1:], key
+    n = len(src["vertices"])
+    # input vertices keep their numbers and coordinates; new ones come after
+    assert np.array_equal(ours["vertices"][:n], src["vertices"])
+    if "o2" in switches:
+        assert ours["triangles"].shape[1] == 6
+    if "S20" in switches:
+        assert len(ours["vertices"]) - n <= 20
+    if "YY" in switches:  # no vertex added on any segment: every segment piece is whole
+        seg = {tuple(sorted(s)) for s in src["segments"].tolist()}
+        assert {tuple(sorted(s)) for s in ours["segments"].tolist()} <= seg
+    if "a5" in switches:
+        p = ours["vertices"][ours["triangles"]]
+        u, v = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+        assert (0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]) <= 5 * (1 + 1e-12)).all()
+    # Steiner points: same order of magnitude as Triangle's (the exact counts are tested
+    # on the sample files in test_refine.py). Not for -r: delmesh keeps each input
+    # triangle's area bound inside that triangle (the edges between different bounds stay
+    # constraints), Triangle lets bounds move with flips; delmesh adds more points there
+    # (bbox.1 -ra: 36 against 9), a known gap (docs/performance.md).
+    added, theirs_added = len(ours["vertices"]) - n, len(theirs["vertices"]) - n
+    if not switches.startswith("r"):
+        assert added <= 2 * theirs_added + 10
