@@ -673,9 +673,33 @@ def test_refinement_switches_keys_and_dtypes_match_pypi(stem, switches):
         assert (0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]) <= 5 * (1 + 1e-12)).all()
     # Steiner points: same order of magnitude as Triangle's (the exact counts are tested
     # on the sample files in test_refine.py). Not for -r: delmesh keeps each input
-    # triangle's area bound inside that triangle (the edges between different bounds stay
-    # constraints), Triangle lets bounds move with flips; delmesh adds more points there
-    # (bbox.1 -ra: 36 against 9), a known gap (docs/performance.md).
+    # triangle's area bound inside that triangle, Triangle lets bounds move with flips and
+    # leaves triangles of area 0.295 where bbox.1 asks for 0.02; honouring the bound takes
+    # more points (bbox.1 -ra: 36 against 9; docs/performance.md).
     added, theirs_added = len(ours["vertices"]) - n, len(theirs["vertices"]) - n
     if not switches.startswith("r"):
         assert added <= 2 * theirs_added + 10
+
+
+def test_refine_honours_per_triangle_bounds_where_triangle_does_not():
+    """bbox.1 asks for area <= 0.02 in one input triangle (area 0.75). delmesh meets it;
+    PyPI triangle's output still has a triangle of area ~0.3 there (why delmesh's -ra adds
+    more points than Triangle's). Located by the centroids, areas by the shoelace rule."""
+    src = pypi.load(str(DATA), "bbox.1")
+    pts, tris = src["vertices"], src["triangles"]
+    k = int(np.flatnonzero(src["triangle_max_area"][:, 0] > 0)[0])
+    a, b, c = pts[tris[k]]
+
+    def worst_area_inside(out):
+        p = out["vertices"][out["triangles"]]
+        g = p.mean(axis=1)
+        d = (b[1] - c[1]) * (a[0] - c[0]) + (c[0] - b[0]) * (a[1] - c[1])
+        l1 = ((b[1] - c[1]) * (g[:, 0] - c[0]) + (c[0] - b[0]) * (g[:, 1] - c[1])) / d
+        l2 = ((c[1] - a[1]) * (g[:, 0] - c[0]) + (a[0] - c[0]) * (g[:, 1] - c[1])) / d
+        inside = (l1 > 0) & (l2 > 0) & (l1 + l2 < 1)
+        u, v = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+        return (0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]))[inside].max()
+
+    bound = src["triangle_max_area"][k, 0]
+    assert worst_area_inside(compat.triangulate(src, "ra")) <= bound
+    assert worst_area_inside(pypi.triangulate(src, "ra")) > 5 * bound
