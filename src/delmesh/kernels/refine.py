@@ -560,10 +560,6 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     counters[C_TRI] = n_tri
     counters[C_ENC] = n_enc
     counters[C_PENDING] = -1
-    # The loop runs in a helper that never allocates (so it carries no reference counts:
-    # as a loop in this function, the arrays that may be replaced when they grow cost 40
-    # atomic increments and decrements per Steiner point). It returns NEED_ROOM before an
-    # insertion that would not fit; the arrays grow here and it resumes.
     # Regional attributes and area bounds are copied to every new triangle; when all are
     # at their defaults (0, -1: the fill of the arrays' headroom) the copies are skipped
     # (the loop gets empty arrays): they read the parent triangle's entries at random.
@@ -571,6 +567,10 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     keep_area = (max_area_of[:n_tri] != -1.0).any()
     if not keep_area:
         use_local_area = False
+    # The loop runs in a helper that never allocates (so it carries no reference counts:
+    # as a loop in this function, the arrays that may be replaced when they grow cost 40
+    # atomic increments and decrements per Steiner point). It returns NEED_ROOM before an
+    # insertion that would not fit; the arrays grow here and it resumes.
     while True:
         loop_region = region if keep_region else region[:0]
         loop_max_area = max_area_of if keep_area else max_area_of[:0]
