@@ -82,7 +82,8 @@ class PointTriangulation:
 
     @cached_property
     def _numbering(self):
-        return _extract.number_real_triangles(self.tri_vertex, self.n_triangles)
+        return _extract.number_kept_triangles(self.tri_vertex, self.n_triangles,
+                                              np.ones(self.n_triangles, dtype=np.bool_))
 
     @cached_property
     def _triangles_and_neighbors(self):

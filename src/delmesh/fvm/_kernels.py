@@ -132,6 +132,18 @@ def _dot(a, b):
 
 
 @kernel
+def _precondition(kind, Lptr, Lind, L, diag, r, z):
+    """z = M^-1 r for pcg's preconditioner kind (0 none, 1 Jacobi, 2 IC(0))."""
+    if kind == 2:
+        ic0_apply(Lptr, Lind, L, r, z)
+    elif kind == 1:
+        for i in range(r.shape[0]):
+            z[i] = r[i] / diag[i]
+    else:
+        z[:] = r
+
+
+@kernel
 def pcg(indptr, indices, data, b, x, rtol, maxiter, kind, Lptr, Lind, L, diag):
     """Preconditioned conjugate gradients for a symmetric positive definite csr matrix.
 
@@ -154,13 +166,7 @@ def pcg(indptr, indices, data, b, x, rtol, maxiter, kind, Lptr, Lind, L, diag):
             x[i] = 0.0
         return 0, True
     tol = rtol * bnorm
-    if kind == 2:
-        ic0_apply(Lptr, Lind, L, r, z)
-    elif kind == 1:
-        for i in range(n):
-            z[i] = r[i] / diag[i]
-    else:
-        z[:] = r
+    _precondition(kind, Lptr, Lind, L, diag, r, z)
     p = z.copy()
     rz = _dot(r, z)
     for it in range(maxiter):
@@ -174,14 +180,7 @@ def pcg(indptr, indices, data, b, x, rtol, maxiter, kind, Lptr, Lind, L, diag):
         for i in range(n):
             x[i] += alpha * p[i]
             r[i] -= alpha * q[i]
-        if kind == 2:
-            ic0_apply(Lptr, Lind, L, r, z)
-        elif kind == 1:
-            for i in range(n):
-                z[i] = r[i] / diag[i]
-        else:
-            for i in range(n):
-                z[i] = r[i]
+        _precondition(kind, Lptr, Lind, L, diag, r, z)
         rz_new = _dot(r, z)
         beta = rz_new / rz
         rz = rz_new

@@ -104,6 +104,15 @@ def exterior_seeds(tri_vertex, twin, edge_mark, n_tri):
 
 
 @helper
+def _first_real_triangle(tri_vertex, n_tri):
+    """The first triangle that is neither dead nor a ghost (a walk's start), or -1."""
+    for t in range(n_tri):
+        if tri_vertex[3 * t] != DEAD and not is_ghost(tri_vertex, t):
+            return t
+    return -1
+
+
+@helper
 def locate_in_domain(points, tri_vertex, twin, n_tri, edge_mark, px, py):
     """Find the real triangle holding (px, py): returns (code, triangle).
 
@@ -111,11 +120,7 @@ def locate_in_domain(points, tri_vertex, twin, n_tri, edge_mark, px, py):
     is fine for a flood), OUTSIDE_HULL, ON_SEGMENT (on a constrained edge), ON_A_VERTEX,
     or LOCATE_FAILED.
     """
-    start = -1
-    for t in range(n_tri):
-        if tri_vertex[3 * t] != DEAD and not is_ghost(tri_vertex, t):
-            start = t
-            break
+    start = _first_real_triangle(tri_vertex, n_tri)
     if start < 0:
         return LOCATE_FAILED, -1
     code, e = locate(points, tri_vertex, twin, start, px, py)
@@ -173,11 +178,7 @@ def locate_seeds(points, tri_vertex, twin, n_tri, xy):
     (seeds listed in a spatially coherent order, like a mesh's triangles, walk little).
     Returns (k,) int64, -1 where a point lies outside the hull or exactly on a vertex."""
     out = np.full(xy.shape[0], -1, dtype=np.int64)
-    start = -1
-    for t in range(n_tri):
-        if tri_vertex[3 * t] != DEAD and not is_ghost(tri_vertex, t):
-            start = t
-            break
+    start = _first_real_triangle(tri_vertex, n_tri)
     if start < 0:
         return out
     for i in range(xy.shape[0]):

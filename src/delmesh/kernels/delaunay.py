@@ -208,19 +208,19 @@ def legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge, l
 
 
 @helper
-def _insert_points(points, tri_vertex, twin, edge_mark, duplicate_of, i0, i1, i2, n_tri, stack, state):
-    """Insert points state[0], state[0] + 1, ... (all but the first triangle's i0, i1, i2
+def _insert_points(points, tri_vertex, twin, edge_mark, duplicate_of, i0, i1, i2, n_tri, stack, resume):
+    """Insert points resume[0], resume[0] + 1, ... (all but the first triangle's i0, i1, i2
     and duplicates, which get duplicate_of) into the triangulation, walking from
-    triangle state[1]. Returns (n_tri, code): 0 all done, 1 the flip stack is too small
-    for the next point (state says where to resume), 2 point location failed."""
+    triangle resume[1]. Returns (n_tri, code): 0 all done, 1 the flip stack is too small
+    for the next point (resume says where to go on), 2 point location failed."""
     no_tracking = stack[:0]
-    start = state[1]
-    for p in range(state[0], points.shape[0]):
+    start = resume[1]
+    for p in range(resume[0], points.shape[0]):
         if p == i0 or p == i1 or p == i2 or duplicate_of[p] >= 0:
             continue
         if stack.shape[0] < n_tri + 8:
-            state[0] = p
-            state[1] = start
+            resume[0] = p
+            resume[1] = start
             return n_tri, 1
         px = points[p, 0]
         py = points[p, 1]
@@ -312,12 +312,10 @@ def triangulate_sorted(points):
     # The insertion loop runs in a helper that never allocates: here, the flip stack's
     # reassignment when it grows cost two atomic reference-count updates per point.
     stack = np.empty(64, dtype=np.int64)
-    state = np.zeros(2, dtype=np.int64)  # next point to insert, triangle to walk from
-    state[0] = 0
-    state[1] = 0
+    resume = np.zeros(2, dtype=np.int64)  # next point to insert, triangle to walk from
     while True:
         n_tri, code = _insert_points(points, tri_vertex, twin, edge_mark, duplicate_of, i0, i1, i2,
-                                     n_tri, stack, state)
+                                     n_tri, stack, resume)
         if code == 0:
             break
         if code == 2:

@@ -11,21 +11,9 @@ from .trimesh import DEAD, is_ghost, next_edge
 
 
 @kernel
-def number_real_triangles(tri_vertex, n_triangles):
-    """New number of each live real triangle, -1 for ghosts and dead ones: (n_triangles,) int64."""
-    new_id = np.full(n_triangles, -1, dtype=np.int64)
-    m = 0
-    for t in range(n_triangles):
-        if tri_vertex[3 * t] != DEAD and not is_ghost(tri_vertex, t):
-            new_id[t] = m
-            m += 1
-    return new_id, m
-
-
-@kernel
 def number_kept_triangles(tri_vertex, n_triangles, keep):
-    """New number of each real triangle t with keep[t] (carving's verdict), -1 for the
-    others: (n_triangles,) int32, and their count."""
+    """New number of each real triangle t with keep[t] (carving's verdict; all true for a
+    point set), -1 for the others: (n_triangles,) int32, and their count."""
     new_id = np.full(n_triangles, -1, dtype=np.int32)  # int32: read at random, half the cache footprint
     m = 0
     for t in range(n_triangles):

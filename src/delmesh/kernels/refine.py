@@ -525,10 +525,8 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     if not (corner_angle[:n_input] < cluster_angle).any():
         cluster_corners = corner_angle[:0]
     _set_vertex_edges(tri_vertex, n_tri, vertex_edge)
-    # queues: bad triangles as (t, a, b, c) to detect stale entries; subsegments as (u, v)
+    # queue of bad triangles as (t, a, b, c), to detect stale entries
     entries, meta = _queue_new(n_tri)
-    enc = np.empty((4 * ROOM, 2), dtype=np.int64)
-    n_enc = 0
     stack = np.empty(4 * n_tri + 64, dtype=np.int64)
     hits = np.empty((16, 2), dtype=np.int64)  # encroached subsegments of one Steiner point
     has_quality = min_angle > 0.0
@@ -545,9 +543,9 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
 
     # initial queues (filled by helpers: as loops here, the arrays reassigned around them
     # would be reference-counted at every iteration)
-    if check_segments:
-        enc = np.empty((max(4 * ROOM, _count_marked(edge_mark, n_tri) + ROOM), 2), dtype=np.int64)
-        n_enc = _encroached_initially(points, tri_vertex, twin, edge_mark, state, n_tri, lens, enc)
+    # subsegments to split, as (u, v); room for every constrained half-edge at the start
+    enc = np.empty((4 * ROOM + (_count_marked(edge_mark, n_tri) if check_segments else 0), 2), dtype=np.int64)
+    n_enc = _encroached_initially(points, tri_vertex, twin, edge_mark, state, n_tri, lens, enc) if check_segments else 0
     # n_tri pushes fill at most n_tri / BLOCK blocks plus one started block per class
     entries = _queue_reserve(entries, meta, n_tri // BLOCK + N_BUCKETS + 1)
     _queue_initially(points, tri_vertex, edge_mark, state, max_area_of, n_tri, sin2, max_area, use_local_area,
