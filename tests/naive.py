@@ -30,11 +30,12 @@ def incircle(a, b, c, d) -> Fraction:
     return a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
 
 
-def convex_hull_area2(pts) -> Fraction:
-    """Twice the area of the convex hull of exact points (monotone chain)."""
+def convex_hull_ring(pts) -> list:
+    """The corners of the convex hull of exact points, counterclockwise (monotone chain;
+    points in the middle of a hull edge are left out); [] for fewer than 3 distinct."""
     ps = sorted(set(pts))
     if len(ps) < 3:
-        return Fraction(0)
+        return []
 
     def half(seq):
         out = []
@@ -44,9 +45,34 @@ def convex_hull_area2(pts) -> Fraction:
             out.append(p)
         return out
 
-    lower, upper = half(ps), half(reversed(ps))
-    hull = lower[:-1] + upper[:-1]
+    return half(ps)[:-1] + half(ps[::-1])[:-1]
+
+
+def convex_hull_area2(pts) -> Fraction:
+    """Twice the area of the convex hull of exact points."""
+    hull = convex_hull_ring(pts)
     return sum((orient(hull[0], hull[i], hull[i + 1]) for i in range(1, len(hull) - 1)), Fraction(0))
+
+
+def triangle_areas(p):
+    """Areas (m,) of triangles given by their corners (m, 3, 2), in floating point."""
+    u, v = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    return 0.5 * abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
+
+
+def containing_triangle(points, triangles, xy):
+    """For each point of xy (k, 2), the first of the triangles (points[triangles]) that
+    holds it by barycentric coordinates (tolerance 1e-12), or -1."""
+    p = points[triangles]
+    a, b, c = p[:, 0], p[:, 1], p[:, 2]
+    d = (b[:, 1] - c[:, 1]) * (a[:, 0] - c[:, 0]) + (c[:, 0] - b[:, 0]) * (a[:, 1] - c[:, 1])
+    out = []
+    for x, y in xy:
+        l1 = ((b[:, 1] - c[:, 1]) * (x - c[:, 0]) + (c[:, 0] - b[:, 0]) * (y - c[:, 1])) / d
+        l2 = ((c[:, 1] - a[:, 1]) * (x - c[:, 0]) + (a[:, 0] - c[:, 0]) * (y - c[:, 1])) / d
+        inside = (l1 >= -1e-12) & (l2 >= -1e-12) & (1 - l1 - l2 >= -1e-12)
+        out.append(int(inside.argmax()) if inside.any() else -1)
+    return out
 
 
 def check_delaunay_triangulation(points, triangles, *, used=None, check_boundary=None) -> None:

@@ -18,6 +18,7 @@ import triangle as pypi
 
 import delmesh
 import delmesh.compat.triangle as compat
+from naive import containing_triangle, triangle_areas
 
 DATA = Path(__file__).parent / "data"
 
@@ -688,17 +689,11 @@ def test_refine_honours_per_triangle_bounds_where_triangle_does_not():
     src = pypi.load(str(DATA), "bbox.1")
     pts, tris = src["vertices"], src["triangles"]
     k = int(np.flatnonzero(src["triangle_max_area"][:, 0] > 0)[0])
-    a, b, c = pts[tris[k]]
 
     def worst_area_inside(out):
         p = out["vertices"][out["triangles"]]
-        g = p.mean(axis=1)
-        d = (b[1] - c[1]) * (a[0] - c[0]) + (c[0] - b[0]) * (a[1] - c[1])
-        l1 = ((b[1] - c[1]) * (g[:, 0] - c[0]) + (c[0] - b[0]) * (g[:, 1] - c[1])) / d
-        l2 = ((c[1] - a[1]) * (g[:, 0] - c[0]) + (a[0] - c[0]) * (g[:, 1] - c[1])) / d
-        inside = (l1 > 0) & (l2 > 0) & (l1 + l2 < 1)
-        u, v = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-        return (0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]))[inside].max()
+        inside = np.array(containing_triangle(pts, tris[k:k + 1], p.mean(axis=1))) == 0
+        return triangle_areas(p)[inside].max()
 
     bound = src["triangle_max_area"][k, 0]
     assert worst_area_inside(compat.triangulate(src, "ra")) <= bound

@@ -33,7 +33,7 @@ from delmesh.checks import admissibility_offenders, boundary_conforming_offender
 from delmesh.errors import DelmeshError
 from delmesh.mesher import RefinementWarning
 
-from naive import incircle, orient
+from naive import containing_triangle, convex_hull_ring, incircle, orient, triangle_areas
 
 triangle = pytest.importorskip("triangle")  # the comparator (test extra)
 
@@ -98,23 +98,11 @@ def _angles_deg(P, tri):
 
 
 def convex_hull_edges(P, indices):
-    """Hull edges (index pairs, CCW) of the exact points P[i], i in indices (monotone chain)."""
+    """Hull edges (index pairs, CCW) of the exact points P[i], i in indices."""
     first = {}
     for i in indices:
         first.setdefault(P[i], i)
-    pts = sorted(first)
-    if len(pts) < 3:
-        return []
-
-    def half(seq):
-        out = []
-        for p in seq:
-            while len(out) >= 2 and orient(out[-2], out[-1], p) <= 0:
-                out.pop()
-            out.append(p)
-        return out
-
-    ring = half(pts)[:-1] + half(pts[::-1])[:-1]
+    ring = convex_hull_ring(first)
     return [(first[ring[k]], first[ring[(k + 1) % len(ring)]]) for k in range(len(ring))]
 
 
@@ -326,9 +314,7 @@ def added(grid, n_input):
 
 
 def cell_areas(grid):
-    p = grid.points[grid.cells]
-    return 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-                        - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0]))
+    return triangle_areas(grid.points[grid.cells])
 
 
 def load_sample(name):
@@ -1092,26 +1078,6 @@ def test_regional_attributes_survive_refinement(switches):
 # -r (refine an existing mesh), per-triangle areas, -u, size functions
 # ---------------------------------------------------------------------------
 
-def _areas(p):
-    """Areas of triangles given as (m, 3, 2) corner coordinates."""
-    u, v = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-    return 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
-
-
-def _containing_input_triangle(points, triangles, xy):
-    """Index of the input triangle holding each point of xy (barycentric, with a tolerance)."""
-    p = points[triangles]  # (m, 3, 2)
-    out = np.full(len(xy), -1)
-    for k, (x, y) in enumerate(xy):
-        a, b, c = p[:, 0], p[:, 1], p[:, 2]
-        d = (b[:, 1] - c[:, 1]) * (a[:, 0] - c[:, 0]) + (c[:, 0] - b[:, 0]) * (a[:, 1] - c[:, 1])
-        l1 = ((b[:, 1] - c[:, 1]) * (x - c[:, 0]) + (c[:, 0] - b[:, 0]) * (y - c[:, 1])) / d
-        l2 = ((c[:, 1] - a[:, 1]) * (x - c[:, 0]) + (a[:, 0] - c[:, 0]) * (y - c[:, 1])) / d
-        inside = (l1 >= -1e-12) & (l2 >= -1e-12) & (1 - l1 - l2 >= -1e-12)
-        out[k] = int(np.flatnonzero(inside)[0]) if inside.any() else -1
-    return out
-
-
 @pytest.mark.parametrize("switches", ["ra", "rqa", "rq30a", "rpqa"])
 def test_refine_existing_mesh_bbox_sample(switches):
     """-r on Triangle's bbox.1 (.node/.ele/.area): the input vertices keep their numbers,
@@ -1124,9 +1090,9 @@ def test_refine_existing_mesh_bbox_sample(switches):
     n = len(pts)
     assert np.array_equal(grid.points[:n], pts)  # numbers kept, new vertices appended
     assert admissibility_offenders(grid).ok
-    area_in = _areas(pts[tris])
+    area_in = triangle_areas(pts[tris])
     assert math.isclose(cell_areas(grid).sum(), area_in.sum(), rel_tol=1e-12)
-    owner = _containing_input_triangle(pts, tris, grid.points[grid.cells].mean(axis=1))
+    owner = np.array(containing_triangle(pts, tris, grid.points[grid.cells].mean(axis=1)))
     assert (owner >= 0).all()
     limit = bounds[owner]
     bounded = limit > 0
@@ -1153,7 +1119,7 @@ def test_refine_existing_mesh_per_triangle_max_area_from_dict():
     out = compat.triangulate({"vertices": pts, "triangles": tris,
                               "triangle_max_area": np.array([[0.01], [-1.0]])}, "ra")
     p = out["vertices"][out["triangles"]]
-    area = _areas(p)
+    area = triangle_areas(p)
     centroid = p.mean(axis=1)
     lower = centroid[:, 0] > centroid[:, 1]  # inside triangle 0 (below the diagonal)
     assert (area[lower] <= 0.01 * (1 + 1e-12)).all() and lower.sum() >= 50
