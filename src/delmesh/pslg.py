@@ -17,7 +17,8 @@ from .errors import InvalidInputError
 from .kernels import carve as _carve
 from .kernels import constrain as _constrain
 from .kernels import extract as _extract
-from .triangulation import delaunay_in_hilbert_order
+from .kernels.sort import hilbert_levels
+from .triangulation import check_triangulable, raise_for_delaunay_status
 
 
 HELPER_MARKER = -(2**62)  # segment marker of -r scaffolding edges (see mesher.read_mesh_input)
@@ -53,13 +54,8 @@ class PSLG:
     released_segments: np.ndarray | None = None
 
     def validate(self) -> None:
-        n = len(self.points)
-        if self.segments.size:
-            if self.segments.min() < 0 or self.segments.max() >= n:
-                bad = int(np.flatnonzero((self.segments < 0).any(axis=1) | (self.segments >= n).any(axis=1))[0])
-                raise InvalidInputError(
-                    f"segment {bad} has endpoint {self.segments[bad].tolist()} out of range 0..{n - 1}"
-                )
+        """Check what the kernels do not: hole and region coordinates finite. (Segment
+        endpoints are range-checked by constrain.triangulate_pslg.)"""
         for name, arr in (("holes", self.holes), ("regions", self.regions)):
             if arr.size and not np.isfinite(arr[:, :2]).all():
                 raise InvalidInputError(f"{name}: non-finite coordinates")
@@ -84,22 +80,35 @@ class MeshResult:
     steiner_limit_reached: bool = False
 
 
-def _prepare_segments(segments, markers, rep):
-    """Map endpoints to representatives; drop zero-length and repeated segments (warn)."""
-    if len(segments) == 0:
-        return np.zeros((0, 2), np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
-    s = rep[segments]
-    keep, zero = _constrain.unique_segments(s)
-    n_zero = int(zero.sum())
-    n_repeat = len(s) - int(keep.sum()) - n_zero
-    if n_zero:
-        warnings.warn(f"{n_zero} zero-length segment(s) dropped (first: segment {int(np.flatnonzero(zero)[0])})",
-                      SegmentWarning, stacklevel=4)
-    if n_repeat:
-        warnings.warn(f"{n_repeat} repeated segment(s) dropped (first: segment "
-                      f"{int(np.flatnonzero(~keep & ~zero)[0])})", SegmentWarning, stacklevel=4)
-    index = np.flatnonzero(keep)
-    return s[index], markers[index], index
+def _warn_dropped_segments(drops) -> None:
+    """Warn about the segments triangulate_pslg dropped: drops = [zero-length count, first
+    such row, repeated count, first such row]."""
+    if drops[0]:
+        warnings.warn(f"{int(drops[0])} zero-length segment(s) dropped (first: segment {int(drops[1])})",
+                      SegmentWarning, stacklevel=5)
+    if drops[2]:
+        warnings.warn(f"{int(drops[2])} repeated segment(s) dropped (first: segment {int(drops[3])})",
+                      SegmentWarning, stacklevel=5)
+
+
+def _raise_for_carving(code: int, which: int, holes: np.ndarray, regions: np.ndarray) -> None:
+    """Turn carve_domain's complaint about hole ``which`` (or region point which - h) into
+    an exception."""
+    if code == _carve.NOTHING_LEFT:
+        raise InvalidInputError(
+            "no triangle is left: the exterior (or a hole) reached every triangle, so the "
+            "outer boundary is not closed by segments (use -c to keep the convex hull)"
+        )
+    kind, i = ("hole", which) if which < len(holes) else ("region point", which - len(holes))
+    x, y = (holes if kind == "hole" else regions)[i, :2]
+    if code in (_carve.OUTSIDE_HULL, _carve.IN_EXTERIOR):
+        where = "" if code == _carve.OUTSIDE_HULL else " (in the exterior)"
+        raise InvalidInputError(f"{kind} {i} at ({x}, {y}) lies outside the domain{where}")
+    if code == _carve.ON_SEGMENT:
+        raise InvalidInputError(f"{kind} {i} at ({x}, {y}) lies on a segment; move it inside")
+    if code == _carve.ON_A_VERTEX:
+        raise InvalidInputError(f"{kind} {i} at ({x}, {y}) lies on a vertex; move it inside")
+    raise RuntimeError(f"could not locate {kind} {i}; please report this input as a bug")
 
 
 @dataclass
@@ -219,60 +228,29 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     pslg.validate()
     pts = pslg.points
     n = len(pts)
-    order, sorted_pts, tv, tw, mk, n_tri, dup_internal = delaunay_in_hilbert_order(pts)
-    rank = np.empty(n, dtype=np.int64)
-    rank[order] = np.arange(n)
-    rep_internal = np.where(dup_internal >= 0, dup_internal, np.arange(n))
-    rep = rep_internal[rank]  # original index -> internal representative
-    segs, seg_markers, seg_index = _prepare_segments(pslg.segments, pslg.segment_markers, rep)
-    capacity = np.empty((n + 16 + len(segs) // 8, 2), dtype=np.float64)
-    capacity[:n] = sorted_pts
-    (points_all, n_points, tv, tw, mk, n_tri, crossing_ids, status) = _constrain.insert_segments(
-        capacity, n, tv, tw, mk, n_tri, np.ascontiguousarray(segs, dtype=np.int64)
-    )
+    check_triangulable(pts)
+    (order, tv, tw, mk, n_tri, dup_internal, points_all, n_points, crossing_ids, segs, seg_index, drops,
+     delaunay_status, status) = _constrain.triangulate_pslg(pts, hilbert_levels(n),
+                                                            np.ascontiguousarray(pslg.segments, dtype=np.int64))
+    if status == _constrain.SEGMENT_OUT_OF_RANGE:
+        bad = int(drops[0])
+        raise InvalidInputError(
+            f"segment {bad} has endpoint {pslg.segments[bad].tolist()} out of range 0..{n - 1}")
+    raise_for_delaunay_status(delaunay_status, pts)
     if status != _constrain.OK:
         raise RuntimeError(f"segment recovery failed (status {status}); please report this input as a bug")
+    _warn_dropped_segments(drops)
+    seg_markers = pslg.segment_markers[seg_index]
     if convex_hull:
         # -c: the hull edges become segments (marker 0, so boundary marker 1 below)
         segs, seg_markers = _mark_hull_segments(tv, tw, mk, n_tri, segs, seg_markers)
     # --- carving
-    state = _carve.initial_states(tv, n_tri)
-    if not convex_hull:
-        seeds = _carve.exterior_seeds(tv, tw, mk, n_tri)
-        _carve.flood(tw, mk, state, seeds, _carve.ALIVE, _carve.EXTERIOR)
     points_xy = points_all[:n_points]
-
-    def seed_of(kind, i, x, y):
-        code, t = _carve.locate_in_domain(points_xy, tv, tw, n_tri, mk, float(x), float(y))
-        if code == _carve.OUTSIDE_HULL:
-            raise InvalidInputError(f"{kind} {i} at ({x}, {y}) lies outside the domain")
-        if code == _carve.ON_SEGMENT:
-            raise InvalidInputError(f"{kind} {i} at ({x}, {y}) lies on a segment; move it inside")
-        if code == _carve.ON_A_VERTEX:
-            raise InvalidInputError(f"{kind} {i} at ({x}, {y}) lies on a vertex; move it inside")
-        if code != _carve.IN_DOMAIN:
-            raise RuntimeError(f"could not locate {kind} {i}; please report this input as a bug")
-        if state[t] == _carve.EXTERIOR:
-            raise InvalidInputError(f"{kind} {i} at ({x}, {y}) lies outside the domain (in the exterior)")
-        return t
-
-    if not ignore_holes:
-        for i, (x, y) in enumerate(pslg.holes):
-            t = seed_of("hole", i, x, y)
-            _carve.flood(tw, mk, state, np.array([t]), _carve.ALIVE, _carve.HOLE)
-    if not (state == _carve.ALIVE).any():
-        raise InvalidInputError(
-            "no triangle is left: the exterior (or a hole) reached every triangle, so the "
-            "outer boundary is not closed by segments (use -c to keep the convex hull)"
-        )
-    region_attr = np.zeros(n_tri)
-    region_area = np.full(n_tri, -1.0)
-    if len(pslg.regions):
-        seeds = np.array([seed_of("region point", i, x, y) for i, (x, y, _, _) in enumerate(pslg.regions)],
-                         dtype=np.int64)
-        areas = np.where(pslg.regions[:, 3] > 0, pslg.regions[:, 3], -1.0)
-        _carve.flood_regions(tw, mk, state, seeds, np.ascontiguousarray(pslg.regions[:, 2]),
-                             np.ascontiguousarray(areas), region_attr, region_area)
+    state, region_attr, region_area, code, which = _carve.carve_domain(
+        points_xy, tv, tw, mk, n_tri, np.ascontiguousarray(pslg.holes, dtype=np.float64),
+        np.ascontiguousarray(pslg.regions, dtype=np.float64), convex_hull, ignore_holes)
+    if code != _carve.IN_DOMAIN:
+        _raise_for_carving(code, which, pslg.holes, pslg.regions)
     if pslg.cell_seeds is not None and len(pslg.cell_seeds):
         # -r: the input mesh's triangles, reproduced exactly because all their edges were
         # inserted as segments; each gets its attribute and area bound from its centroid
@@ -294,8 +272,10 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         released[kept + 1] = True
         used[released[used]] = 0
     # vertex attributes in internal numbering (crossing vertices interpolate along the segment)
-    attrs_int = np.zeros((len(points_all), pslg.point_attributes.shape[1]))
-    attrs_int[:n] = pslg.point_attributes[order]
+    n_attrs = pslg.point_attributes.shape[1]
+    attrs_int = np.zeros((len(points_all), n_attrs))
+    if n_attrs:
+        attrs_int[:n] = pslg.point_attributes[order]
     if n_points > n and attrs_int.shape[1]:
         seg_rows = seg_index[crossing_ids[:, 0] - 1]
         a_orig, b_orig = pslg.segments[seg_rows, 0], pslg.segments[seg_rows, 1]
@@ -344,26 +324,14 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         state = live[:n_tri]  # 1 = _carve.ALIVE
         if refine_status == _refine.STOPPED:
             raise RuntimeError("refinement exceeded its safety budget of Steiner points; please report this input")
-    points_xy = points_all[:n_points]
     # --- extraction
-    markers = np.zeros(n_points, dtype=np.int64)
-    markers[:n] = pslg.point_markers
-    marker_of_id = np.zeros(len(seg_markers) + 1, dtype=np.int64)
-    marker_of_id[1:] = seg_markers
-    triangles, neighbors, out_region, out_area, bfaces, bface_markers, used = _extract.extract_mesh(
-        tv, tw, mk, n_tri, state == _carve.ALIVE, order, n_points, region_attr, region_area, marker_of_id,
-        markers)
-    out_points = np.empty((n_points, 2))
-    out_points[:n] = pts
-    out_points[n:] = points_xy[n:]
-    helper = bface_markers == HELPER_MARKER
-    if helper.any():  # -r: the input mesh's interior edges were only scaffolding
+    (triangles, neighbors, out_region, out_area, bfaces, bface_markers, used, out_points, markers,
+     attrs) = _extract.extract_mesh(tv, tw, mk, n_tri, state == _carve.ALIVE, order, n_points, region_attr,
+                                    region_area, seg_markers, pts, pslg.point_markers, points_all, attrs_int)
+    if pslg.released_segments is not None:  # -r: the input mesh's interior edges were only scaffolding
+        helper = bface_markers == HELPER_MARKER
         bfaces, bface_markers = bfaces[~helper], bface_markers[~helper]
         markers[markers == HELPER_MARKER] = 0
-    attrs = np.empty((n_points, attrs_int.shape[1]))
-    attrs[order] = attrs_int[:n]
-    attrs[n:] = attrs_int[n:n_points]
-    dup_orig = np.flatnonzero(dup_internal[rank] >= 0)
     return MeshResult(
         points=out_points,
         triangles=triangles,
@@ -374,7 +342,7 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         bface_markers=bface_markers,
         point_markers=markers,
         point_attributes=attrs,
-        n_duplicates=len(dup_orig),
+        n_duplicates=int(np.count_nonzero(dup_internal >= 0)),
         used=used,
         n_steiner=int(n_steiner),
         steiner_limit_reached=refine_status == 1,

@@ -125,14 +125,26 @@ def delaunay_in_hilbert_order(pts: np.ndarray):
     DegenerateInputError (fewer than three distinct points, all collinear) and
     InvalidInputError (magnitudes beyond the exact range).
     """
-    n = len(pts)
-    if n < 3:
-        raise DegenerateInputError(f"need at least 3 points to triangulate, got {n}")
-    check_exact_range(pts)
+    check_triangulable(pts)
     (order, sorted_pts, tri_vertex, twin, edge_mark, n_tri, dup_internal,
-     status) = _delaunay.triangulate_in_hilbert_order(pts, hilbert_levels(n))
+     status) = _delaunay.triangulate_in_hilbert_order(pts, hilbert_levels(len(pts)))
+    raise_for_delaunay_status(status, pts)
+    return order, sorted_pts, tri_vertex, twin, edge_mark, int(n_tri), dup_internal
+
+
+def check_triangulable(pts: np.ndarray) -> None:
+    """The checks before a Delaunay kernel runs on validated (n, 2) float64 points:
+    at least three of them (DegenerateInputError), magnitudes in the exact range."""
+    if len(pts) < 3:
+        raise DegenerateInputError(f"need at least 3 points to triangulate, got {len(pts)}")
+    check_exact_range(pts)
+
+
+def raise_for_delaunay_status(status: int, pts: np.ndarray) -> None:
+    """Turn triangulate_sorted's status into an exception (0: all went well)."""
     if status == 1:
         # the kernel stopped early; count the distinct points here (rare path)
+        n = len(pts)
         n_distinct = len(np.unique(pts, axis=0))
         if n_distinct < 3:
             raise DegenerateInputError(
@@ -144,7 +156,6 @@ def delaunay_in_hilbert_order(pts: np.ndarray):
         )
     if status != 0:  # a located point was found in no triangle: a bug, not bad input
         raise RuntimeError("point location failed; please report this input as a bug")
-    return order, sorted_pts, tri_vertex, twin, edge_mark, int(n_tri), dup_internal
 
 
 def triangulate_points(points, *, warn_duplicates: bool = True) -> PointTriangulation:

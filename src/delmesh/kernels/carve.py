@@ -23,6 +23,8 @@ OUTSIDE_HULL = 1
 ON_SEGMENT = 2
 ON_A_VERTEX = 3
 LOCATE_FAILED = 4
+IN_EXTERIOR = 5  # (carve_domain) inside the hull, but in the carved exterior
+NOTHING_LEFT = 6  # (carve_domain) the exterior and the holes took every triangle
 
 
 @kernel
@@ -272,3 +274,62 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state):
                 smallest = min(smallest, gap)
         out[v] = smallest
     return out
+
+
+@helper
+def _seed_triangle(points, tri_vertex, twin, n_tri, edge_mark, state, x, y):
+    """(code, triangle) of a hole or region point: locate_in_domain's code, or
+    IN_EXTERIOR when it lands in a triangle already carved as exterior."""
+    code, t = locate_in_domain(points, tri_vertex, twin, n_tri, edge_mark, x, y)
+    if code == IN_DOMAIN and state[t] == EXTERIOR:
+        return IN_EXTERIOR, t
+    return code, t
+
+
+@kernel
+def carve_domain(points, tri_vertex, twin, edge_mark, n_tri, holes, regions, keep_hull, ignore_holes):
+    """All of carving in one call: the exterior eaten from the hull (unless keep_hull,
+    -c), each hole eaten from its (h, 2) point (unless ignore_holes, -O), then the (r, 4)
+    region rows [x, y, attribute, max_area] flooded into region_attr and region_area.
+
+    Returns (state (n_tri,) int64 (ALIVE, EXTERIOR, HOLE, GHOST_STATE), region_attr
+    (n_tri,) float64 (0 where no region point reaches), region_area (n_tri,) float64
+    (-1: none), code, which): code IN_DOMAIN when all went well, else what was wrong
+    with hole ``which`` (or region point ``which - h``): OUTSIDE_HULL, IN_EXTERIOR,
+    ON_SEGMENT, ON_A_VERTEX, LOCATE_FAILED; or NOTHING_LEFT (which -1).
+    """
+    state = initial_states(tri_vertex, n_tri)
+    region_attr = np.zeros(n_tri)
+    region_area = np.full(n_tri, -1.0)
+    if not keep_hull:
+        flood(twin, edge_mark, state, exterior_seeds(tri_vertex, twin, edge_mark, n_tri), ALIVE, EXTERIOR)
+    n_holes = holes.shape[0]
+    if not ignore_holes:
+        seed = np.empty(1, dtype=np.int64)
+        for i in range(n_holes):
+            code, t = _seed_triangle(points, tri_vertex, twin, n_tri, edge_mark, state, holes[i, 0], holes[i, 1])
+            if code != IN_DOMAIN:
+                return state, region_attr, region_area, code, i
+            seed[0] = t
+            flood(twin, edge_mark, state, seed, ALIVE, HOLE)
+    alive = False
+    for t in range(n_tri):
+        if state[t] == ALIVE:
+            alive = True
+            break
+    if not alive:
+        return state, region_attr, region_area, NOTHING_LEFT, -1
+    r = regions.shape[0]
+    if r:
+        seeds = np.empty(r, dtype=np.int64)
+        attributes = np.empty(r)
+        areas = np.empty(r)
+        for i in range(r):
+            code, t = _seed_triangle(points, tri_vertex, twin, n_tri, edge_mark, state, regions[i, 0], regions[i, 1])
+            if code != IN_DOMAIN:
+                return state, region_attr, region_area, code, n_holes + i
+            seeds[i] = t
+            attributes[i] = regions[i, 2]
+            areas[i] = regions[i, 3] if regions[i, 3] > 0.0 else -1.0
+        flood_regions(twin, edge_mark, state, seeds, attributes, areas, region_attr, region_area)
+    return state, region_attr, region_area, IN_DOMAIN, -1

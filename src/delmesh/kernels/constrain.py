@@ -24,7 +24,7 @@ New vertices (segment crossings) are appended to ``points``; arrays grow by doub
 import numpy as np
 
 from ._config import helper, kernel
-from .delaunay import legalize
+from .delaunay import legalize, triangulate_in_hilbert_order
 from .predicates import incircle, orient2d
 from .trimesh import (
     ensure_capacity,
@@ -37,6 +37,7 @@ from .trimesh import (
 )
 
 OK = 0
+SEGMENT_OUT_OF_RANGE = 4  # a segment endpoint is not a vertex number (bad input)
 FAILED_FLIPS = 1  # flip loop exceeded its bound (a bug)
 FAILED_TOPOLOGY = 2  # an edge or vertex expected in the mesh was not found (a bug)
 FAILED_LOOP = 3  # the segment work list did not shrink within its bound (a bug)
@@ -451,3 +452,78 @@ def _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge, queue_u,
             sv[n + 3] = u
             n += 4
     return OK
+
+
+@kernel
+def triangulate_pslg(points, levels, segments):
+    """Constrained Delaunay triangulation of a PSLG in one call (on small inputs the calls
+    and the numpy steps between them cost as much as the work): Delaunay triangulation
+    of the (n, 2) float64 points in Hilbert order (``levels`` deep), then the (k, 2)
+    int64 ``segments`` (caller's vertex numbers) mapped to the internal representatives
+    of their endpoints, zero-length and repeated ones dropped (unique_segments), and the
+    rest forced in (insert_segments).
+
+    Returns (order (n,) int64, tri_vertex, twin, edge_mark, n_tri, duplicate_of (n,)
+    int64 internal, points (cap, 2) with n_points used (internal numbering, crossings
+    appended), n_points, crossing ids (n_points - n, 2), segments kept (s, 2) int64
+    internal, their input rows (s,) int64, drops (4,) int64 [zero-length count, first
+    zero-length row, repeated count, first repeated row (-1: none)], Delaunay status
+    (triangulate_sorted's), segment status (OK, SEGMENT_OUT_OF_RANGE with the row in
+    drops[0], or insert_segments' failure)).
+    """
+    n = points.shape[0]
+    drops = np.full(4, -1, dtype=np.int64)
+    drops[0] = 0
+    drops[2] = 0
+    for i in range(segments.shape[0]):
+        if min(segments[i, 0], segments[i, 1]) < 0 or max(segments[i, 0], segments[i, 1]) >= n:
+            drops[0] = i
+            empty = np.zeros(0, dtype=np.int64)
+            halves = np.zeros(0, dtype=np.int32)
+            return (empty, halves, halves, halves, 0, empty,
+                    np.zeros((0, 2)), 0, np.zeros((0, 2), dtype=np.int64), np.zeros((0, 2), dtype=np.int64),
+                    empty, drops, 0, SEGMENT_OUT_OF_RANGE)
+    order, sorted_points, tri_vertex, twin, edge_mark, n_tri, duplicate_of, status = \
+        triangulate_in_hilbert_order(points, levels)
+    if status != 0:
+        return (order, tri_vertex, twin, edge_mark, n_tri, duplicate_of, sorted_points, n,
+                np.zeros((0, 2), dtype=np.int64), np.zeros((0, 2), dtype=np.int64), np.zeros(0, dtype=np.int64),
+                drops, status, OK)
+    # caller's vertex number -> internal number of its representative (duplicates merged)
+    representative = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        representative[order[i]] = duplicate_of[i] if duplicate_of[i] >= 0 else i
+    k = segments.shape[0]
+    mapped = np.empty((k, 2), dtype=np.int64)
+    for i in range(k):
+        mapped[i, 0] = representative[segments[i, 0]]
+        mapped[i, 1] = representative[segments[i, 1]]
+    keep, zero = unique_segments(mapped)
+    n_keep = 0
+    for i in range(k):
+        if keep[i]:
+            n_keep += 1
+        elif zero[i]:
+            if drops[0] == 0:
+                drops[1] = i
+            drops[0] += 1
+        else:
+            if drops[2] == 0:
+                drops[3] = i
+            drops[2] += 1
+    kept = np.empty((n_keep, 2), dtype=np.int64)
+    rows = np.empty(n_keep, dtype=np.int64)
+    j = 0
+    for i in range(k):
+        if keep[i]:
+            kept[j, 0] = mapped[i, 0]
+            kept[j, 1] = mapped[i, 1]
+            rows[j] = i
+            j += 1
+    # room for a few crossing vertices; insert_segments grows the array if needed
+    capacity = np.empty((n + 16 + n_keep // 8, 2), dtype=np.float64)
+    capacity[:n] = sorted_points
+    (points_all, n_points, tri_vertex, twin, edge_mark, n_tri, crossing_ids,
+     seg_status) = insert_segments(capacity, n, tri_vertex, twin, edge_mark, n_tri, kept)
+    return (order, tri_vertex, twin, edge_mark, n_tri, duplicate_of, points_all, n_points, crossing_ids,
+            kept, rows, drops, 0, seg_status)

@@ -156,18 +156,23 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker
 
 @kernel
 def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, region_attr, region_area,
-                 marker_of_id, point_markers):
+                 segment_markers, input_points, input_markers, points, attributes):
     """Everything a carved (and refined) mesh hands to the Grid, in one call.
 
-    Internal vertex i < len(order) is output vertex order[i], later ones keep their
+    Internal vertex i < n = len(order) is output vertex order[i], later ones keep their
     number. keep (n_tri,): carving's verdict per triangle slot; region_attr, region_area
-    (n_tri,) float64 per slot; marker_of_id and point_markers as in boundary_faces
-    (point_markers, (n_points,) int64 output numbering, updated in place).
+    (n_tri,) float64 per slot; segment_markers (s,) int64: the input marker of segment
+    id i + 1; input_points (n, 2) float64 and input_markers (n,) int64 in the caller's
+    order; points (>= n_points, 2) and attributes (>= n_points, na) float64 in internal
+    numbering (the vertices past n added by the mesher).
 
     Returns triangles (m, 3) int64, neighbors (m, 3) int64, triangle regions and area
-    bounds (m,) float64, bfaces (k, 2) int64, bface markers (k,) int64 and used
-    (n_points,) bool (vertex of some triangle).
+    bounds (m,) float64, bfaces (k, 2) int64 and their markers (k,) int64 (see
+    boundary_faces), used (n_points,) bool (vertex of some triangle), and in output
+    numbering the points (n_points, 2), their markers (n_points,) int64 and attributes
+    (n_points, na).
     """
+    n = order.shape[0]
     new_id, m = number_kept_triangles(tri_vertex, n_tri, keep)
     triangles, neighbors = triangles_and_neighbors(tri_vertex, twin, new_id, m, order)
     out_region = np.empty(m)
@@ -177,10 +182,23 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
         if i >= 0:
             out_region[i] = region_attr[t]
             out_area[i] = region_area[t]
+    marker_of_id = np.zeros(segment_markers.shape[0] + 1, dtype=np.int64)
+    marker_of_id[1:] = segment_markers
+    point_markers = np.zeros(n_points, dtype=np.int64)
+    point_markers[:n] = input_markers
     bfaces, markers = boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker_of_id,
                                      point_markers)
     used = np.zeros(n_points, dtype=np.bool_)
     for i in range(m):
         for k in range(3):
             used[triangles[i, k]] = True
-    return triangles, neighbors, out_region, out_area, bfaces, markers, used
+    out_points = np.empty((n_points, 2))
+    out_points[:n] = input_points
+    out_points[n:] = points[n:n_points]
+    na = attributes.shape[1]
+    out_attributes = np.empty((n_points, na))
+    for i in range(n_points):
+        v = order[i] if i < n else i
+        for k in range(na):
+            out_attributes[v, k] = attributes[i, k]
+    return triangles, neighbors, out_region, out_area, bfaces, markers, used, out_points, point_markers, out_attributes
