@@ -626,6 +626,17 @@ def test_global_and_region_areas_combine_with_unlimited_region():
     assert cell_areas(grid)[side == 9].max() > 0.03
 
 
+
+
+@pytest.mark.parametrize("area", ["1e-12", "1e-9"])
+def test_area_bound_beyond_the_index_range_is_refused(area):
+    """The unit square at area 1e-12 needs ~1.5e12 triangles; the int32 mesh arrays hold
+    7e8: a clear error before any work, not an overflow or hours of refinement."""
+    square = {"vertices": np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float),
+              "segments": np.array([[0, 1], [1, 2], [2, 3], [3, 0]])}
+    with pytest.raises(DelmeshError, match="ask for about .* triangles"):
+        delmesh.triangulate(square, "pqa" + area)
+
 # ---------------------------------------------------------------------------
 # -D: conforming (boundary-conforming) Delaunay; -q: constrained Delaunay
 # ---------------------------------------------------------------------------

@@ -24,10 +24,6 @@ from .triangulation import check_triangulable, raise_for_delaunay_status
 HELPER_MARKER = -(2**62)  # segment marker of -r scaffolding edges (see mesher.read_mesh_input)
 
 
-# The half-edge arrays are int32: 3 half-edges per triangle must stay below 2**31.
-MAX_TRIANGLES = (2**31 - 1) // 3 - 1
-
-
 class SegmentWarning(UserWarning):
     """Segments were dropped or merged (zero length, repeated, or through a duplicate point)."""
 
@@ -139,48 +135,6 @@ def _mark_hull_segments(tv, tw, mk, n_tri, segs, seg_markers):
     return np.vstack([segs, new]), np.concatenate([seg_markers, np.zeros(len(new), np.int64)])
 
 
-def _steiner_budget(points, tv, n_tri, live, region_area, refinement) -> int:
-    """A generous bound on the Steiner points refinement may need, so that a bug stops
-    with an error instead of running away: the triangles the area bounds imply (x8),
-    plus 200 per vertex for quality refinement (grading towards small features); and
-    the number of vertices the area bounds lead one to expect (for preallocation)."""
-    from .kernels import refine as _refine
-
-    field_min = -1.0
-    if refinement.size_field is not None:
-        field_min = max(float(refinement.size_field.min()), 1e-300)
-    by_area = _refine.area_demand(points, tv, n_tri, live, region_area, float(refinement.max_area),
-                                  bool(refinement.region_areas), field_min)
-    if 1.5 * by_area > MAX_TRIANGLES:
-        raise InvalidInputError(
-            f"the area bounds ask for about {1.5 * by_area:.3g} triangles, more than delmesh's "
-            f"mesh arrays can index ({MAX_TRIANGLES:.3g}): use a larger maximum area")
-    # a mesh meeting the area bounds has about 1.5 x by_area triangles, half as many vertices
-    expected_vertices = len(points) + 0.8 * by_area
-    return int(min(8 * by_area + 200 * (len(points) + 1000), MAX_TRIANGLES)), expected_vertices
-
-
-def _with_room(arr, more, fill=None):
-    """arr with ``more`` rows appended: uninitialised (fill None) or set to fill."""
-    if more <= 0:
-        return arr
-    out = np.empty((len(arr) + more,) + arr.shape[1:], dtype=arr.dtype)
-    out[: len(arr)] = arr
-    if fill is not None:
-        out[len(arr):] = fill
-    return out
-
-
-def _corner_angles(points, segs, n, tv, n_tri, state):
-    """(n,) float64 smallest angle (radians) inside the domain between two segments at
-    each input vertex (inf where fewer than two meet, or where every small wedge between
-    them is exterior or a hole). Refinement splits on concentric shells next to corners
-    below 60 degrees, and leaves alone skinny triangles of segment clusters at corners
-    below the angle bound."""
-    return _carve.corner_angles(points, np.ascontiguousarray(segs, dtype=np.int64), n, tv, n_tri,
-                                np.ascontiguousarray(state, dtype=np.int64))
-
-
 def _run_with_progress(kernel, progress, args):
     """Run the refinement kernel; with a progress callback, in a worker thread (the kernel
     releases the GIL) while this thread reports the Steiner count every half second and
@@ -287,36 +241,20 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     if refinement is not None:
         from .kernels import refine as _refine
 
-        seg_ends = np.zeros((len(segs) + 1, 2), dtype=np.int64)
-        seg_ends[1:] = segs
-        corner_angle = _corner_angles(points_all, segs, n, tv, n_tri, state)
-        # per-triangle arrays with the same capacity as the half-edge arrays
-        capacity_t = len(tv) // 3
-        live = np.zeros(capacity_t, np.int8)  # 1 byte a triangle: read at random, stays in cache
-        live[:n_tri] = state == _carve.ALIVE
-        budget, expected = _steiner_budget(points_all, tv, n_tri, live, region_area, refinement)
-        # size the arrays for the expected mesh up front: growth by doubling copies
-        if refinement.min_angle > 0:
-            expected = max(expected, 3.0 * len(points_all))  # random points at -q30: x2.7
-        extra = max(int(min(expected, 5e7)) - len(points_all), 0)
-        more_t = 2 * extra + capacity_t - n_tri
-        points_all = _with_room(points_all, extra)
-        attrs_int = _with_room(attrs_int, extra)
-        tv = _with_room(tv, 6 * extra)
-        tw = _with_room(tw, 6 * extra)
-        mk = _with_room(mk, 6 * extra)
-        live = _with_room(live, 2 * extra, 0)
-        region_attr = _with_room(region_attr, more_t, 0.0)
-        region_area = _with_room(region_area, more_t, -1.0)
         (points_all, attrs_int, n_points, tv, tw, mk, n_tri, live, region_attr, region_area,
-         n_steiner, refine_status) = _run_with_progress(_refine.refine, progress, (
-            points_all, attrs_int, n_points, n, tv, tw, mk, n_tri, live, region_attr, region_area,
-            seg_ends, corner_angle, float(refinement.min_angle), float(refinement.max_area),
-            bool(refinement.region_areas), int(refinement.max_steiner), int(refinement.no_steiner),
-            1 if refinement.conforming else (2 if refinement.segment_splitting else 0), int(budget),
+         n_steiner, refine_status, demand) = _run_with_progress(_refine.refine_carved, progress, (
+            points_all, attrs_int, n_points, n, tv, tw, mk, n_tri, state, region_attr, region_area,
+            np.ascontiguousarray(segs, dtype=np.int64), float(refinement.min_angle),
+            float(refinement.max_area), bool(refinement.region_areas), int(refinement.max_steiner),
+            int(refinement.no_steiner),
+            1 if refinement.conforming else (2 if refinement.segment_splitting else 0),
             refinement.size_field if refinement.size_field is not None else np.zeros((0, 0)),
             refinement.size_box if refinement.size_box is not None else np.zeros(4),
         ))
+        if refine_status == _refine.TOO_MANY_TRIANGLES:
+            raise InvalidInputError(
+                f"the area bounds ask for about {demand:.3g} triangles, more than delmesh's "
+                f"mesh arrays can index ({_refine.MAX_TRIANGLES:.3g}): use a larger maximum area")
         if refine_status == _refine.INTERRUPTED:
             raise KeyboardInterrupt
         region_attr = region_attr[:n_tri]

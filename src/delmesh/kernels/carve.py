@@ -225,10 +225,14 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state):
                 angles[fill[v]] = math.atan2(points[w, 1] - points[v, 1], points[w, 0] - points[v, 0])
                 fill[v] += 1
     for v in range(n):
-        lo = degree[v]
-        hi = degree[v + 1]
-        if hi - lo >= 2:
-            angles[lo:hi] = np.sort(angles[lo:hi])
+        # insertion sort of each vertex's few directions (np.sort would allocate per vertex)
+        for i in range(degree[v] + 1, degree[v + 1]):
+            a = angles[i]
+            j = i - 1
+            while j >= degree[v] and angles[j] > a:
+                angles[j + 1] = angles[j]
+                j -= 1
+            angles[j + 1] = a
     # wedge j of vertex v runs counter-clockwise from direction j to direction j + 1
     # (the last one wraps around to the first): mark the wedges holding a live corner
     in_domain = np.zeros(degree[n], dtype=np.bool_)

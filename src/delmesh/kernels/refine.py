@@ -33,6 +33,7 @@ import math
 import numpy as np
 
 from ._config import helper, kernel
+from .carve import corner_angles
 from .constrain import find_edge
 from .delaunay import legalize
 from .predicates import incircle, orient2d
@@ -54,6 +55,10 @@ DONE = 0
 STEINER_LIMIT = 1  # max_steiner reached
 STOPPED = 2  # the safety budget ran out (should not happen)
 INTERRUPTED = 3  # the caller set progress[1] (Ctrl-C)
+TOO_MANY_TRIANGLES = 4  # (refine_carved) the area bounds ask for more than MAX_TRIANGLES
+
+# The half-edge arrays are int32: 3 half-edges per triangle must stay below 2**31.
+MAX_TRIANGLES = (2**31 - 1) // 3 - 1
 
 LIVE = 1
 SHELL_CORNER = math.radians(60.0)  # split on concentric shells next to corners below this
@@ -481,6 +486,75 @@ def _set_vertex_edges(tri_vertex, n_tri, vertex_edge):
         v = tri_vertex[e]
         if v >= 0 and (vertex_edge[v] < 0 or not is_ghost(tri_vertex, e // 3)):
             vertex_edge[v] = e
+
+
+@kernel
+def refine_carved(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri, carve_state,
+                  region, max_area_of, segments, min_angle, max_area, use_local_area, max_steiner,
+                  no_steiner, conforming, size_field, size_box, progress):
+    """Refine a carved CDT: what refine needs prepared, then refine, in one call.
+
+    As refine, except: carve_state (n_tri,) int64 carving's states (ALIVE = 1 = LIVE);
+    region, max_area_of (n_tri,) float64; segments (s, 2) int64 the endpoints of segment
+    id i + 1; no budget (a generous safety limit on Steiner points is derived here from
+    the area bounds: the triangles they imply x8, plus 200 per vertex for grading towards
+    small features). The corner angles are computed from the segments, and the arrays are
+    resized up front for the mesh the area and angle bounds lead one to expect (growth
+    by doubling copies everything). Returns refine's results and, last, the number of
+    triangles the area bounds ask for; status TOO_MANY_TRIANGLES (nothing refined) if
+    that is more than the arrays can index.
+    """
+    n_all = points.shape[0]
+    seg_ends = np.zeros((segments.shape[0] + 1, 2), dtype=np.int64)
+    seg_ends[1:] = segments
+    corner_angle = corner_angles(points, segments, n_input, tri_vertex, n_tri, carve_state)
+    live = np.zeros(n_tri, dtype=np.int8)  # 1 byte a triangle: read at random, stays in cache
+    for t in range(n_tri):
+        live[t] = carve_state[t] == LIVE
+    field_min = -1.0
+    if size_field.size:
+        field_min = max(size_field.min(), 1e-300)
+    by_area = area_demand(points, tri_vertex, n_tri, live, max_area_of, max_area, use_local_area, field_min)
+    if 1.5 * by_area > MAX_TRIANGLES:
+        return (points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, live, region, max_area_of, 0,
+                TOO_MANY_TRIANGLES, 1.5 * by_area)
+    budget = int(min(8 * by_area + 200 * (n_all + 1000), MAX_TRIANGLES))
+    # a mesh meeting the area bounds has about 1.5 x by_area triangles, half as many vertices
+    expected = n_all + 0.8 * by_area
+    if min_angle > 0.0:
+        expected = max(expected, 3.0 * n_all)  # random points at -q30: x2.7
+    extra = max(int(min(expected, 5e7)) - n_all, 0)
+    capacity_t = tri_vertex.shape[0] // 3 + 2 * extra
+    points = _grown_rows(points, n_points, n_all + extra)
+    attrs = _grown_rows(attrs, n_points, n_all + extra)
+    tri_vertex = _grown_rows(tri_vertex, 3 * n_tri, 3 * capacity_t)
+    twin = _grown_rows(twin, 3 * n_tri, 3 * capacity_t)
+    edge_mark = _grown_rows(edge_mark, 3 * n_tri, 3 * capacity_t)
+    live = _grown_filled(live, n_tri, capacity_t, 0)
+    region = _grown_filled(region, n_tri, capacity_t, 0.0)
+    max_area_of = _grown_filled(max_area_of, n_tri, capacity_t, -1.0)
+    result = refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri, live, region,
+                    max_area_of, seg_ends, corner_angle, min_angle, max_area, use_local_area, max_steiner,
+                    no_steiner, conforming, budget, size_field, size_box, progress)
+    return result + (1.5 * by_area,)
+
+
+@kernel
+def _grown_rows(arr, used, rows):
+    """arr with room for ``rows`` rows (the first ``used`` copied, the rest uninitialised)."""
+    if rows <= arr.shape[0]:
+        return arr
+    out = np.empty((rows,) + arr.shape[1:], dtype=arr.dtype)
+    out[:used] = arr[:used]
+    return out
+
+
+@kernel
+def _grown_filled(arr, used, size, fill):
+    """(size,) copy of the 1-d arr's first ``used`` entries, the rest set to fill."""
+    out = np.full(size, fill, dtype=arr.dtype)
+    out[:used] = arr[:used]
+    return out
 
 
 @kernel
