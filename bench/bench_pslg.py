@@ -56,7 +56,7 @@ def main() -> None:
             theirs.append(t2 - t1)
             ratios.append((t1 - t0) / (t2 - t1))
         assert len(out["triangles"]) == len(ref["triangles"])
-        print(f"{name:<26}{statistics.median(ours):>11.4f}{statistics.median(theirs):>12.4f}"
+        print(f"{name:<26}{statistics.median(ours):>11.6f}{statistics.median(theirs):>12.6f}"
               f"{statistics.median(ratios):>7.2f}x{len(out['triangles']):>12}")
 
 

@@ -105,10 +105,10 @@ class Grid:
         values = dict(points=points, cells=cells, bfaces=bfaces, cell_regions=cell_regions,
                       bface_regions=bface_regions, point_markers=point_markers,
                       point_attributes=point_attributes, cell_attributes=cell_attributes)
-        for name, arr in values.items():
+        for arr in values.values():
             arr.setflags(write=False)
-            object.__setattr__(grid, name, arr)
-        object.__setattr__(grid, "_known_neighbors", known_neighbors)
+        # (frozen: fields go straight into the instance dict, as object.__setattr__ would)
+        grid.__dict__.update(values, _known_neighbors=known_neighbors)
         return grid
 
     @property

@@ -87,6 +87,22 @@ def read_input(source) -> PSLG:
     ``.node`` or ``.poly`` file (a path without extension: ``.poly`` if it exists, else
     ``.node``).
     """
+    if isinstance(source, dict):
+        if "vertices" not in source:
+            raise InvalidInputError("input dict needs a 'vertices' entry")
+        pts = validate_points(source["vertices"], "vertices")
+        n = len(pts)
+        attrs = _column_block(source.get("vertex_attributes"), n, "vertex_attributes", np.float64)
+        markers = _column_block(source.get("vertex_markers"), n, "vertex_markers", np.int64)
+        markers = markers[:, 0].copy() if markers.shape[1] else np.zeros(n, np.int64)
+        segments = _index_block(source.get("segments"), "segments", 2)
+        k = len(segments)
+        seg_markers = _column_block(source.get("segment_markers"), k, "segment_markers", np.int64)
+        seg_markers = seg_markers[:, 0].copy() if seg_markers.shape[1] else np.zeros(k, np.int64)
+        holes = _float_rows(source.get("holes"), "holes", 2)
+        regions = _float_rows(source.get("regions"), "regions", 4)
+        return PSLG(pts, markers, attrs, segments, seg_markers, holes, regions)
+    # (the dict is the common case: tested first, before the imports the others need)
     from .io import triangle_files as tf
 
     if isinstance(source, (str, os.PathLike)):
@@ -119,21 +135,6 @@ def read_input(source) -> PSLG:
             segments=source.segments, segment_markers=source.segment_markers, holes=source.holes,
             regions=source.regions,
         )
-    if isinstance(source, dict):
-        if "vertices" not in source:
-            raise InvalidInputError("input dict needs a 'vertices' entry")
-        pts = validate_points(source["vertices"], "vertices")
-        n = len(pts)
-        attrs = _column_block(source.get("vertex_attributes"), n, "vertex_attributes", np.float64)
-        markers = _column_block(source.get("vertex_markers"), n, "vertex_markers", np.int64)
-        markers = markers[:, 0].copy() if markers.shape[1] else np.zeros(n, np.int64)
-        segments = _index_block(source.get("segments"), "segments", 2)
-        k = len(segments)
-        seg_markers = _column_block(source.get("segment_markers"), k, "segment_markers", np.int64)
-        seg_markers = seg_markers[:, 0].copy() if seg_markers.shape[1] else np.zeros(k, np.int64)
-        holes = _float_rows(source.get("holes"), "holes", 2)
-        regions = _float_rows(source.get("regions"), "regions", 4)
-        return PSLG(pts, markers, attrs, segments, seg_markers, holes, regions)
     pts = validate_points(source)
     return _points_only(pts, np.zeros((len(pts), 0)), np.zeros(len(pts), np.int64))
 

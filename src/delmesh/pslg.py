@@ -65,7 +65,6 @@ class MeshResult:
     triangles: np.ndarray  # (m, 3) int64
     neighbors: np.ndarray  # (m, 3) int64
     triangle_region: np.ndarray  # (m,) float64 regional attribute (0 where no region point reached)
-    triangle_max_area: np.ndarray  # (m,) float64, -1 where none
     bfaces: np.ndarray  # (k, 2) int64
     bface_markers: np.ndarray  # (k,) int64
     point_markers: np.ndarray  # (N,) int64
@@ -183,7 +182,7 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     pts = pslg.points
     n = len(pts)
     check_triangulable(pts)
-    (order, tv, tw, mk, n_tri, dup_internal, points_all, n_points, crossing_ids, segs, seg_index, drops,
+    (order, tv, tw, mk, n_tri, n_duplicates, points_all, n_points, crossing_ids, segs, seg_index, drops,
      delaunay_status, status) = _constrain.triangulate_pslg(pts, hilbert_levels(n),
                                                             np.ascontiguousarray(pslg.segments, dtype=np.int64))
     if status == _constrain.SEGMENT_OUT_OF_RANGE:
@@ -258,14 +257,13 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         if refine_status == _refine.INTERRUPTED:
             raise KeyboardInterrupt
         region_attr = region_attr[:n_tri]
-        region_area = region_area[:n_tri]
         state = live[:n_tri]  # 1 = _carve.ALIVE
         if refine_status == _refine.STOPPED:
             raise RuntimeError("refinement exceeded its safety budget of Steiner points; please report this input")
     # --- extraction
-    (triangles, neighbors, out_region, out_area, bfaces, bface_markers, used, out_points, markers,
+    (triangles, neighbors, out_region, bfaces, bface_markers, used, out_points, markers,
      attrs) = _extract.extract_mesh(tv, tw, mk, n_tri, state == _carve.ALIVE, order, n_points, region_attr,
-                                    region_area, seg_markers, pts, pslg.point_markers, points_all, attrs_int)
+                                    seg_markers, pts, pslg.point_markers, points_all, attrs_int)
     if pslg.released_segments is not None:  # -r: the input mesh's interior edges were only scaffolding
         helper = bface_markers == HELPER_MARKER
         bfaces, bface_markers = bfaces[~helper], bface_markers[~helper]
@@ -275,12 +273,11 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         triangles=triangles,
         neighbors=neighbors,
         triangle_region=out_region,
-        triangle_max_area=out_area,
         bfaces=bfaces,
         bface_markers=bface_markers,
         point_markers=markers,
         point_attributes=attrs,
-        n_duplicates=int(np.count_nonzero(dup_internal >= 0)),
+        n_duplicates=int(n_duplicates),
         used=used,
         n_steiner=int(n_steiner),
         steiner_limit_reached=refine_status == 1,

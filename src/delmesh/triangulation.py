@@ -37,8 +37,8 @@ def validate_points(points, name: str = "points") -> np.ndarray:
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise InvalidInputError(f"{name}: expected shape (n, 2), got {arr.shape}")
     arr = np.ascontiguousarray(arr, dtype=np.float64)
-    finite = np.isfinite(arr).all(axis=1)
-    if not finite.all():
+    if not np.isfinite(arr).all():
+        finite = np.isfinite(arr).all(axis=1)  # (per row: 6x slower, so only on bad input)
         bad = int(np.flatnonzero(~finite)[0])
         raise InvalidInputError(
             f"{name}: point {bad} has a non-finite coordinate {arr[bad].tolist()} "

@@ -463,8 +463,8 @@ def triangulate_pslg(points, levels, segments):
     of their endpoints, zero-length and repeated ones dropped (unique_segments), and the
     rest forced in (insert_segments).
 
-    Returns (order (n,) int64, tri_vertex, twin, edge_mark, n_tri, duplicate_of (n,)
-    int64 internal, points (cap, 2) with n_points used (internal numbering, crossings
+    Returns (order (n,) int64, tri_vertex, twin, edge_mark, n_tri, the number of
+    duplicate points (merged), points (cap, 2) with n_points used (internal numbering, crossings
     appended), n_points, crossing ids (n_points - n, 2), segments kept (s, 2) int64
     internal, their input rows (s,) int64, drops (4,) int64 [zero-length count, first
     zero-length row, repeated count, first repeated row (-1: none)], Delaunay status
@@ -480,19 +480,23 @@ def triangulate_pslg(points, levels, segments):
             drops[0] = i
             empty = np.zeros(0, dtype=np.int64)
             halves = np.zeros(0, dtype=np.int32)
-            return (empty, halves, halves, halves, 0, empty,
+            return (empty, halves, halves, halves, 0, 0,
                     np.zeros((0, 2)), 0, np.zeros((0, 2), dtype=np.int64), np.zeros((0, 2), dtype=np.int64),
                     empty, drops, 0, SEGMENT_OUT_OF_RANGE)
     order, sorted_points, tri_vertex, twin, edge_mark, n_tri, duplicate_of, status = \
         triangulate_in_hilbert_order(points, levels)
     if status != 0:
-        return (order, tri_vertex, twin, edge_mark, n_tri, duplicate_of, sorted_points, n,
+        return (order, tri_vertex, twin, edge_mark, n_tri, 0, sorted_points, n,
                 np.zeros((0, 2), dtype=np.int64), np.zeros((0, 2), dtype=np.int64), np.zeros(0, dtype=np.int64),
                 drops, status, OK)
     # caller's vertex number -> internal number of its representative (duplicates merged)
     representative = np.empty(n, dtype=np.int64)
+    n_duplicates = 0
     for i in range(n):
-        representative[order[i]] = duplicate_of[i] if duplicate_of[i] >= 0 else i
+        representative[order[i]] = i
+        if duplicate_of[i] >= 0:
+            representative[order[i]] = duplicate_of[i]
+            n_duplicates += 1
     k = segments.shape[0]
     mapped = np.empty((k, 2), dtype=np.int64)
     for i in range(k):
@@ -525,5 +529,5 @@ def triangulate_pslg(points, levels, segments):
     capacity[:n] = sorted_points
     (points_all, n_points, tri_vertex, twin, edge_mark, n_tri, crossing_ids,
      seg_status) = insert_segments(capacity, n, tri_vertex, twin, edge_mark, n_tri, kept)
-    return (order, tri_vertex, twin, edge_mark, n_tri, duplicate_of, points_all, n_points, crossing_ids,
+    return (order, tri_vertex, twin, edge_mark, n_tri, n_duplicates, points_all, n_points, crossing_ids,
             kept, rows, drops, 0, seg_status)

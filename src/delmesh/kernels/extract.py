@@ -117,32 +117,41 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker
     Returns bfaces (k, 2) int64 (oriented with a live triangle on the left) and
     markers (k,) int64.
     """
+    # (loops over triangles and their three half-edges: e // 3 and e % 3 per half-edge
+    # cost a third of the time on small meshes)
     n_half = 3 * new_id.shape[0]
     is_bface = np.zeros(n_half, dtype=np.bool_)
     count = 0
-    for e in range(n_half):
-        i = new_id[e // 3]
+    for t in range(new_id.shape[0]):
+        i = new_id[t]
         if i < 0:
             continue
-        other_live = neighbors[i, (e % 3 + 2) % 3] >= 0
-        if not other_live or (edge_mark[e] != 0 and e < twin[e]):
-            is_bface[e] = True
-            count += 1
+        for k in range(3):
+            e = 3 * t + k
+            # half-edge k is opposite vertex (k + 2) % 3
+            if neighbors[i, (k + 2) % 3] < 0 or (edge_mark[e] != 0 and e < twin[e]):
+                is_bface[e] = True
+                count += 1
     bfaces = np.empty((count, 2), dtype=np.int64)
     markers = np.empty(count, dtype=np.int64)
     explicit = np.zeros(count, dtype=np.bool_)
     j = 0
-    for e in range(n_half):
-        if not is_bface[e]:
+    for t in range(new_id.shape[0]):
+        i = new_id[t]
+        if i < 0:
             continue
-        bfaces[j, 0] = _label(order, tri_vertex[e])
-        bfaces[j, 1] = _label(order, tri_vertex[next_edge(e)])
-        m = marker_of_id[edge_mark[e]]
-        explicit[j] = m != 0
-        if m == 0 and neighbors[new_id[e // 3], (e % 3 + 2) % 3] < 0:
-            m = 1
-        markers[j] = m
-        j += 1
+        for k in range(3):
+            e = 3 * t + k
+            if not is_bface[e]:
+                continue
+            bfaces[j, 0] = _label(order, tri_vertex[e])
+            bfaces[j, 1] = _label(order, tri_vertex[3 * t + (k + 1) % 3])
+            m = marker_of_id[edge_mark[e]]
+            explicit[j] = m != 0
+            if m == 0 and neighbors[i, (k + 2) % 3] < 0:
+                m = 1
+            markers[j] = m
+            j += 1
     given = point_markers != 0
     for rank in range(2):  # default markers first, then explicit ones overwrite
         for i in range(count):
@@ -155,19 +164,18 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker
 
 
 @kernel
-def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, region_attr, region_area,
+def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, region_attr,
                  segment_markers, input_points, input_markers, points, attributes):
     """Everything a carved (and refined) mesh hands to the Grid, in one call.
 
     Internal vertex i < n = len(order) is output vertex order[i], later ones keep their
-    number. keep (n_tri,): carving's verdict per triangle slot; region_attr, region_area
-    (n_tri,) float64 per slot; segment_markers (s,) int64: the input marker of segment
+    number. keep (n_tri,): carving's verdict per triangle slot; region_attr (n_tri,) float64
+    per slot; segment_markers (s,) int64: the input marker of segment
     id i + 1; input_points (n, 2) float64 and input_markers (n,) int64 in the caller's
     order; points (>= n_points, 2) and attributes (>= n_points, na) float64 in internal
     numbering (the vertices past n added by the mesher).
 
-    Returns triangles (m, 3) int64, neighbors (m, 3) int64, triangle regions and area
-    bounds (m,) float64, bfaces (k, 2) int64 and their markers (k,) int64 (see
+    Returns triangles (m, 3) int64, neighbors (m, 3) int64, triangle regions (m,) float64, bfaces (k, 2) int64 and their markers (k,) int64 (see
     boundary_faces), used (n_points,) bool (vertex of some triangle), and in output
     numbering the points (n_points, 2), their markers (n_points,) int64 and attributes
     (n_points, na).
@@ -176,12 +184,10 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
     new_id, m = number_kept_triangles(tri_vertex, n_tri, keep)
     triangles, neighbors = triangles_and_neighbors(tri_vertex, twin, new_id, m, order)
     out_region = np.empty(m)
-    out_area = np.empty(m)
     for t in range(n_tri):
         i = new_id[t]
         if i >= 0:
             out_region[i] = region_attr[t]
-            out_area[i] = region_area[t]
     marker_of_id = np.zeros(segment_markers.shape[0] + 1, dtype=np.int64)
     marker_of_id[1:] = segment_markers
     point_markers = np.zeros(n_points, dtype=np.int64)
@@ -201,4 +207,4 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
         v = order[i] if i < n else i
         for k in range(na):
             out_attributes[v, k] = attributes[i, k]
-    return triangles, neighbors, out_region, out_area, bfaces, markers, used, out_points, point_markers, out_attributes
+    return triangles, neighbors, out_region, bfaces, markers, used, out_points, point_markers, out_attributes
