@@ -27,6 +27,20 @@ def helper(fn):
     return numba.njit(_nrt=False, **JIT_OPTIONS)(fn)
 
 
+def inlined_helper(fn):
+    """A ``helper`` inlined into its callers at numba's IR level.
+
+    LLVM does not inline helpers that take many arrays (each 1-d array argument is
+    passed as seven machine words), and the calls themselves then cost: inlining the
+    refinement loop's per-triangle tests and the Delaunay walk and flips measured 25%
+    off refinement and 10-20% off small Delaunay triangulations. Each inlined call site
+    is compiled again, so this is for helpers with one or a few call sites on hot paths
+    (inlining every refinement helper cost 20 s more first-run compilation for a few
+    per cent).
+    """
+    return numba.njit(_nrt=False, inline="always", **JIT_OPTIONS)(fn)
+
+
 if numba.config.DISABLE_JIT:
 
     def stack_empty(n):

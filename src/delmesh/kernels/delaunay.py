@@ -19,7 +19,7 @@ arrays are allocated once and never grow here.
 """
 import numpy as np
 
-from ._config import helper, kernel
+from ._config import helper, inlined_helper, kernel
 from .sort import gather_rows, hilbert_order
 from .predicates import incircle, orient2d
 from .trimesh import (
@@ -48,7 +48,7 @@ def _orient_edge(points, a, b, p):
     return orient2d(points[a, 0], points[a, 1], points[b, 0], points[b, 1], points[p, 0], points[p, 1])
 
 
-@helper
+@inlined_helper
 def locate(points, tri_vertex, twin, start, px, py):
     """Walk from real triangle ``start`` towards the point (px, py).
 
@@ -150,7 +150,7 @@ def locate_exhaustive(points, tri_vertex, twin, n_triangles, px, py):
     return WALK_FAILED, -1
 
 
-@helper
+@inlined_helper
 def legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge, log_flips):
     """Lawson's flips: pop half-edges opposite the new vertex and flip illegal ones.
 

@@ -111,7 +111,7 @@ Every kernel is also valid plain Python, so the module works with
 import math
 
 
-from ._config import helper, stack_empty
+from ._config import helper, inlined_helper, stack_empty
 
 __all__ = [
     "orient2d",
@@ -696,7 +696,7 @@ def _incircle_expansion(ax, ay, bx, by, cx, cy, dx, dy):
     return _signed_result(total, n_total, -4 * shift)
 
 
-@helper
+@inlined_helper
 def incircle(ax, ay, bx, by, cx, cy, dx, dy):
     """In-circle test of d against the circle through a, b, c, with exact sign.
 

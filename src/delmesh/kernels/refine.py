@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from ._config import helper, kernel
+from ._config import helper, inlined_helper, kernel
 from .carve import corner_angles
 from .constrain import find_edge
 from .delaunay import legalize
@@ -96,7 +96,7 @@ def _sees_obtuse(points, a, b, w, lens):
     return _encroaches(points[a, 0], points[a, 1], points[b, 0], points[b, 1], points[w, 0], points[w, 1], lens)
 
 
-@helper
+@inlined_helper
 def _encroached_half(points, tri_vertex, twin, e, lens):
     """True if the subsegment of half-edge e (in a live triangle) must be split because of
     the apex of e's triangle: the apex encroaches it (lens >= 0, see _encroaches); or, with
@@ -166,7 +166,7 @@ def _grow_2d(arr, index):
     return out
 
 
-@helper
+@inlined_helper
 def _is_bad(points, a, b, c, sin2_bound, max_area, local_area, size_field, size_box):
     """Quality test of triangle (a, b, c): (bad for angle, bad for area, k, shortest)
     with k in 0..2 the shortest edge (0: a-b, 1: b-c, 2: c-a) and shortest its squared length.
@@ -261,7 +261,7 @@ def _in_segment_cluster(points, tri_vertex, t, k, vertex_segment, seg_ends, corn
     return False
 
 
-@helper
+@inlined_helper
 def steiner_point(points, a, b, c, off_centre_factor):
     """Circumcentre of (a, b, c), or the off-centre when it is closer to the shortest edge.
 
@@ -308,7 +308,7 @@ BLOCKED = 3  # a constrained edge (or the hull) lies between the triangle and th
 WALK_LOST = 4
 
 
-@helper
+@inlined_helper
 def _walk_to(points, tri_vertex, twin, edge_mark, t, px, py):
     """Straight walk from the centroid of triangle t towards (px, py), never crossing a
     constrained edge. Returns (code, half-edge): FOUND_IN (any half-edge of the holding
@@ -363,7 +363,7 @@ def _walk_to(points, tri_vertex, twin, edge_mark, t, px, py):
     return WALK_LOST, -1
 
 
-@helper
+@inlined_helper
 def _encroached_link(points, tri_vertex, twin, edge_mark, vertex_edge, p, hits, lens):
     """Subsegments in the link of vertex p (the boundary of its insertion cavity) that p
     encroaches: up to hits.shape[0] rows (u, v) written to ``hits``; returns the count."""
@@ -743,7 +743,7 @@ def _after_insertion(points, tri_vertex, twin, edge_mark, state, max_area_of, ve
     return n_enc
 
 
-@helper
+@inlined_helper
 def _push_encroached(enc, n_enc, meta, u, v):
     """Append subsegment (u, v) to the encroached list; on no room set meta[Q_OVERFLOW]."""
     if n_enc >= enc.shape[0]:
@@ -1000,7 +1000,7 @@ def _interpolate_attrs(points, attrs, tri_vertex, t, p):
         attrs[p, k] = la * attrs[a, k] + lb * attrs[b, k] + lc * attrs[c, k]
 
 
-@helper
+@inlined_helper
 def _insert_point(tri_vertex, twin, edge_mark, state, region, max_area_of, vertex_edge, t, p, n_tri):
     """insert_in_triangle plus per-triangle data and vertex_edge upkeep."""
     c = tri_vertex[3 * t + 2]
@@ -1115,7 +1115,7 @@ def _free_block(entries, meta, block):
     meta[Q_FREE_COUNT] += 1
 
 
-@helper
+@inlined_helper
 def _queue_push(entries, meta, t, a, b, c, bucket):
     """Append (t, a, b, c) to a bucket. Never allocates (the caller keeps room, see
     _queue_reserve); if full after all, sets meta[Q_OVERFLOW] and drops the entry."""
@@ -1162,7 +1162,7 @@ def _queue_reserve(entries, meta, room):
     return bigger
 
 
-@helper
+@inlined_helper
 def _queue_pop(entries, meta):
     """Remove the oldest entry of the first nonempty bucket: (t, a, b, c), t = -1 if empty."""
     if meta[Q_COUNT] == 0:
@@ -1194,7 +1194,7 @@ def _queue_pop(entries, meta):
     return -1, -1, -1, -1
 
 
-@helper
+@inlined_helper
 def _bucket(shortest, ref_exp):
     """Priority class of a triangle whose shortest edge has squared length ``shortest``:
     2 log2 of it relative to 2**ref_exp, rounded, in 0..N_BUCKETS - 2."""
@@ -1203,7 +1203,7 @@ def _bucket(shortest, ref_exp):
     return min(max(k, 0), N_BUCKETS - 2)
 
 
-@helper
+@inlined_helper
 def _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, t, sin2, max_area, use_local_area, entries, meta,
                   size_field, size_box, vertex_segment, seg_ends, corner_angle, n_input):
     """Queue triangle t if it is too large, or too skinny and not inside a small input angle."""
@@ -1226,7 +1226,7 @@ def _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, t, sin2, max_area,
         _queue_push(entries, meta, t, a, b, c, bucket)
 
 
-@helper
+@inlined_helper
 def _examine_star(points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, p,
                   sin2, max_area, use_local_area, check_segments, entries, meta, enc, n_enc, lens,
                   size_field, size_box, vertex_segment, seg_ends, corner_angle, n_input):
