@@ -1,9 +1,10 @@
 """The PSLG stages: constrained Delaunay triangulation, carving, regions, markers.
 
-Python side of kernels/constrain.py and kernels/carve.py: prepares the segments
-(duplicates merged, zero-length and repeated segments dropped with a warning), runs
-the kernels, checks hole and region points, and extracts the mesh with Triangle's
-boundary-marker rules.
+Python side of kernels/constrain.py, carve.py, refine.py and extract.py: one kernel call
+per stage (on small inputs the calls cost as much as the work), with the kernels'
+status codes turned into errors and warnings in between: segments out of range,
+zero-length and repeated segments dropped (duplicate points merged first), hole and
+region points outside the domain or on a segment, nothing left after carving.
 """
 from __future__ import annotations
 
