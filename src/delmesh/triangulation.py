@@ -117,21 +117,6 @@ class PointTriangulation:
         return int((self.duplicate_of >= 0).sum())
 
 
-def delaunay_in_hilbert_order(pts: np.ndarray):
-    """Delaunay triangulation of validated (n, 2) float64 points in Hilbert order.
-
-    Returns (order (n,) int64, sorted points (n, 2), tri_vertex, twin, edge_mark,
-    n_triangles, duplicate_of (n,) int64 in internal numbering). Raises
-    DegenerateInputError (fewer than three distinct points, all collinear) and
-    InvalidInputError (magnitudes beyond the exact range).
-    """
-    check_triangulable(pts)
-    (order, sorted_pts, tri_vertex, twin, edge_mark, n_tri, dup_internal,
-     status) = _delaunay.triangulate_in_hilbert_order(pts, hilbert_levels(len(pts)))
-    raise_for_delaunay_status(status, pts)
-    return order, sorted_pts, tri_vertex, twin, edge_mark, int(n_tri), dup_internal
-
-
 def check_triangulable(pts: np.ndarray) -> None:
     """The checks before a Delaunay kernel runs on validated (n, 2) float64 points:
     at least three of them (DegenerateInputError), magnitudes in the exact range."""
@@ -166,7 +151,10 @@ def triangulate_points(points, *, warn_duplicates: bool = True) -> PointTriangul
     """
     pts = validate_points(points)
     n = pts.shape[0]
-    order, _, tri_vertex, twin, edge_mark, n_tri, dup_internal = delaunay_in_hilbert_order(pts)
+    check_triangulable(pts)
+    (order, _, tri_vertex, twin, edge_mark, n_tri, dup_internal,
+     status) = _delaunay.triangulate_in_hilbert_order(pts, hilbert_levels(n))
+    raise_for_delaunay_status(status, pts)
     duplicate_of = np.full(n, -1, dtype=np.int64)
     is_dup = dup_internal >= 0
     duplicate_of[order[is_dup]] = order[dup_internal[is_dup]]

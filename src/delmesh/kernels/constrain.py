@@ -37,10 +37,10 @@ from .trimesh import (
 )
 
 OK = 0
-SEGMENT_OUT_OF_RANGE = 4  # a segment endpoint is not a vertex number (bad input)
 FAILED_FLIPS = 1  # flip loop exceeded its bound (a bug)
 FAILED_TOPOLOGY = 2  # an edge or vertex expected in the mesh was not found (a bug)
 FAILED_LOOP = 3  # the segment work list did not shrink within its bound (a bug)
+SEGMENT_OUT_OF_RANGE = 4  # (triangulate_pslg) a segment endpoint is not a vertex number (bad input)
 
 
 @helper
@@ -464,8 +464,8 @@ def triangulate_pslg(points, levels, segments):
     rest forced in (insert_segments).
 
     Returns (order (n,) int64, tri_vertex, twin, edge_mark, n_tri, the number of
-    duplicate points (merged), points (cap, 2) with n_points used (internal numbering, crossings
-    appended), n_points, crossing ids (n_points - n, 2), segments kept (s, 2) int64
+    duplicate points (merged), points (cap, 2) with n_points used (internal numbering,
+    crossings appended), n_points, crossing ids (n_points - n, 2), segments kept (s, 2) int64
     internal, their input rows (s,) int64, drops (4,) int64 [zero-length count, first
     zero-length row, repeated count, first repeated row (-1: none)], Delaunay status
     (triangulate_sorted's), segment status (OK, SEGMENT_OUT_OF_RANGE with the row in
@@ -493,10 +493,9 @@ def triangulate_pslg(points, levels, segments):
     representative = np.empty(n, dtype=np.int64)
     n_duplicates = 0
     for i in range(n):
-        representative[order[i]] = i
-        if duplicate_of[i] >= 0:
-            representative[order[i]] = duplicate_of[i]
-            n_duplicates += 1
+        d = duplicate_of[i]
+        representative[order[i]] = d if d >= 0 else i
+        n_duplicates += d >= 0
     k = segments.shape[0]
     mapped = np.empty((k, 2), dtype=np.int64)
     for i in range(k):

@@ -169,16 +169,16 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
     """Everything a carved (and refined) mesh hands to the Grid, in one call.
 
     Internal vertex i < n = len(order) is output vertex order[i], later ones keep their
-    number. keep (n_tri,): carving's verdict per triangle slot; region_attr (n_tri,) float64
-    per slot; segment_markers (s,) int64: the input marker of segment
-    id i + 1; input_points (n, 2) float64 and input_markers (n,) int64 in the caller's
-    order; points (>= n_points, 2) and attributes (>= n_points, na) float64 in internal
+    number. keep (n_tri,): carving's verdict per triangle slot; region_attr (n_tri,)
+    float64 per slot; segment_markers (s,) int64: the input marker of segment id i + 1;
+    input_points (n, 2) float64 and input_markers (n,) int64 in the caller's order;
+    points (>= n_points, 2) and attributes (>= n_points, na) float64 in internal
     numbering (the vertices past n added by the mesher).
 
-    Returns triangles (m, 3) int64, neighbors (m, 3) int64, triangle regions (m,) float64, bfaces (k, 2) int64 and their markers (k,) int64 (see
-    boundary_faces), used (n_points,) bool (vertex of some triangle), and in output
-    numbering the points (n_points, 2), their markers (n_points,) int64 and attributes
-    (n_points, na).
+    Returns triangles (m, 3) int64, neighbors (m, 3) int64, triangle regions (m,)
+    float64, bfaces (k, 2) int64 and their markers (k,) int64 (see boundary_faces), used
+    (n_points,) bool (vertex of some triangle), and in output numbering the points
+    (n_points, 2), their markers (n_points,) int64 and attributes (n_points, na).
     """
     n = order.shape[0]
     new_id, m = number_kept_triangles(tri_vertex, n_tri, keep)

@@ -110,7 +110,6 @@ Every kernel is also valid plain Python, so the module works with
 """
 import math
 
-
 from ._config import helper, inlined_helper, stack_empty
 
 __all__ = [

@@ -409,8 +409,9 @@ def _undo_insertion(tri_vertex, twin, edge_mark, vertex_edge, stack, n_log, in_t
 
 @kernel
 def area_demand(points, tri_vertex, n_tri, live, region_area, max_area, use_region, field_min):
-    """Sum over live triangles of area / (the smallest area bound that applies to it):
-    about the number of triangles the area bounds ask for (0 without bounds). max_area
+    """Sum over live triangles (live[t] == LIVE; carving's ALIVE is the same value) of
+    area / (the smallest area bound that applies to it): about the number of triangles
+    the area bounds ask for (0 without bounds). max_area
     global (<= 0: none); region_area (n_tri,) per triangle (used if use_region, <= 0:
     none); field_min the size field's smallest value (<= 0: no field)."""
     total = 0.0
@@ -508,16 +509,13 @@ def refine_carved(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark,
     seg_ends = np.zeros((segments.shape[0] + 1, 2), dtype=np.int64)
     seg_ends[1:] = segments
     corner_angle = corner_angles(points, segments, n_input, tri_vertex, n_tri, carve_state)
-    live = np.zeros(n_tri, dtype=np.int8)  # 1 byte a triangle: read at random, stays in cache
-    for t in range(n_tri):
-        live[t] = carve_state[t] == LIVE
     field_min = -1.0
     if size_field.size:
         field_min = max(size_field.min(), 1e-300)
-    by_area = area_demand(points, tri_vertex, n_tri, live, max_area_of, max_area, use_local_area, field_min)
+    by_area = area_demand(points, tri_vertex, n_tri, carve_state, max_area_of, max_area, use_local_area, field_min)
     if 1.5 * by_area > MAX_TRIANGLES:
-        return (points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, live, region, max_area_of, 0,
-                TOO_MANY_TRIANGLES, 1.5 * by_area)
+        return (points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, np.zeros(0, dtype=np.int8), region,
+                max_area_of, 0, TOO_MANY_TRIANGLES, 1.5 * by_area)
     budget = int(min(8 * by_area + 200 * (n_all + 1000), MAX_TRIANGLES))
     # a mesh meeting the area bounds has about 1.5 x by_area triangles, half as many vertices
     expected = n_all + 0.8 * by_area
@@ -530,7 +528,9 @@ def refine_carved(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark,
     tri_vertex = _grown_rows(tri_vertex, 3 * n_tri, 3 * capacity_t)
     twin = _grown_rows(twin, 3 * n_tri, 3 * capacity_t)
     edge_mark = _grown_rows(edge_mark, 3 * n_tri, 3 * capacity_t)
-    live = _grown_filled(live, n_tri, capacity_t, 0)
+    live = np.zeros(capacity_t, dtype=np.int8)  # 1 byte a triangle: read at random, stays in cache
+    for t in range(n_tri):
+        live[t] = carve_state[t] == LIVE
     region = _grown_filled(region, n_tri, capacity_t, 0.0)
     max_area_of = _grown_filled(max_area_of, n_tri, capacity_t, -1.0)
     result = refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri, live, region,
