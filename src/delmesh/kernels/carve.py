@@ -194,11 +194,15 @@ def locate_seeds(points, tri_vertex, twin, n_tri, xy):
 
 
 @kernel
-def corner_angles(points, segs, n, tri_vertex, n_tri, state):
+def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
     """(n,) float64: for vertices below n, the smallest angle (radians) between two
     consecutive segments around the vertex, counting only the wedges that lie in the
     domain (an ALIVE triangle has its corner at the vertex inside the wedge); inf where
-    fewer than two segments meet or no such wedge is small.
+    fewer than two segments meet or no such wedge is small. Callers only compare the
+    result with angles up to ``relevant`` (radians): at a vertex whose wedges are all at
+    least that wide, the smallest wedge is returned without asking which lie in the
+    domain (the answer to such a comparison is the same; the test per live corner cost
+    an atan2, and most vertices need none).
 
     A wedge outside the domain (the exterior of a notch, a hole) is no small input
     angle: nothing is meshed inside it, and its two segments cannot encroach each other
@@ -233,6 +237,19 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state):
                 angles[j + 1] = angles[j]
                 j -= 1
             angles[j + 1] = a
+    # vertices with no wedge narrower than ``relevant`` are settled at once
+    settled = np.zeros(n, dtype=np.bool_)
+    for v in range(n):
+        lo = degree[v]
+        hi = degree[v + 1]
+        if hi - lo < 2:
+            continue
+        smallest = angles[lo] + 2.0 * math.pi - angles[hi - 1]
+        for j in range(lo, hi - 1):
+            smallest = min(smallest, angles[j + 1] - angles[j])
+        if smallest >= relevant:
+            out[v] = smallest
+            settled[v] = True
     # wedge j of vertex v runs counter-clockwise from direction j to direction j + 1
     # (the last one wraps around to the first): mark the wedges holding a live corner
     in_domain = np.zeros(degree[n], dtype=np.bool_)
@@ -241,7 +258,7 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state):
             continue
         for k in range(3):
             x = tri_vertex[3 * t + k]
-            if x < 0 or x >= n:
+            if x < 0 or x >= n or settled[x]:
                 continue
             lo = degree[x]
             hi = degree[x + 1]
@@ -269,7 +286,7 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state):
     for v in range(n):
         lo = degree[v]
         hi = degree[v + 1]
-        if hi - lo < 2:
+        if hi - lo < 2 or settled[v]:
             continue
         smallest = np.inf
         for j in range(lo, hi):

@@ -508,7 +508,9 @@ def refine_carved(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark,
     n_all = points.shape[0]
     seg_ends = np.zeros((segments.shape[0] + 1, 2), dtype=np.int64)
     seg_ends[1:] = segments
-    corner_angle = corner_angles(points, segments, n_input, tri_vertex, n_tri, carve_state)
+    # (the angles are compared with SHELL_CORNER and with the bound itself)
+    corner_angle = corner_angles(points, segments, n_input, tri_vertex, n_tri, carve_state,
+                                 max(SHELL_CORNER, math.radians(min_angle)))
     field_min = -1.0
     if size_field.size:
         field_min = max(size_field.min(), 1e-300)
@@ -936,9 +938,8 @@ def _save_pending(counters, p, split_u, split_v, retry_bad):
 
 @helper
 def _strictly_between(points, u, v, p):
-    if orient2d(points[u, 0], points[u, 1], points[v, 0], points[v, 1], points[p, 0], points[p, 1]) != 0.0:
-        # off the line by rounding: accept if it is inside the edge's extent
-        pass
+    """True if the split point p (constructed on the edge u-v, so on its line up to
+    rounding) projects strictly inside the edge and differs from both endpoints."""
     du = (points[p, 0] - points[u, 0]) * (points[v, 0] - points[u, 0]) + (points[p, 1] - points[u, 1]) * (
         points[v, 1] - points[u, 1])
     dv = (points[p, 0] - points[v, 0]) * (points[u, 0] - points[v, 0]) + (points[p, 1] - points[v, 1]) * (
