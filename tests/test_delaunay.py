@@ -11,6 +11,7 @@ from scipy.spatial import Delaunay as QhullDelaunay
 import delmesh
 from delmesh import DegenerateInputError, DuplicatePointsWarning, InvalidInputError
 from delmesh.kernels.extract import hull_cycle
+from delmesh.kernels.sort import SMALL_SORT, radix_argsort_u32
 from delmesh.kernels.trimesh import is_ghost, next_edge
 from delmesh.triangulation import triangulate_points
 
@@ -49,6 +50,15 @@ def test_random_points_exact_checks(seed):
     check_delaunay_triangulation(pts, tri.triangles)
     # Euler: with h hull vertices, 2n - h - 2 triangles
     assert len(tri.triangles) == 2 * len(pts) - len(tri.hull) - 2
+
+
+@pytest.mark.parametrize("n", [0, 1, 7, SMALL_SORT, SMALL_SORT + 1, 3000])
+def test_argsort_kernel_is_numpys_stable_argsort(n):
+    # both branches (insertion sort for few keys, radix passes beyond), with many ties
+    rng = np.random.default_rng(n)
+    for bits in (4, 12, 32):
+        keys = rng.integers(0, 2**bits, n, dtype=np.uint64).astype(np.uint32)
+        assert np.array_equal(radix_argsort_u32(keys, bits), np.argsort(keys, kind="stable"))
 
 
 def test_brute_force_empty_circumcircles():

@@ -1,10 +1,11 @@
 """The PSLG stages: constrained Delaunay triangulation, carving, regions, markers.
 
-Python side of kernels/constrain.py, carve.py, refine.py and extract.py: one kernel call
-per stage (on small inputs the calls cost as much as the work), with the kernels'
-status codes turned into errors and warnings in between: segments out of range,
-zero-length and repeated segments dropped (duplicate points merged first), hole and
-region points outside the domain or on a segment, nothing left after carving.
+Python side of kernels/pipeline.py, which runs the stage kernels (constrain.py,
+carve.py, refine.py, extract.py) in one call: on small inputs the calls into compiled
+code, and numpy steps between them, cost as much as the work. Here the kernel's status
+record is turned into errors and warnings: segments out of range, zero-length and
+repeated segments dropped (duplicate points merged first), hole and region points
+outside the domain or on a segment, nothing left after carving, refinement stopped.
 """
 from __future__ import annotations
 
@@ -17,7 +18,8 @@ import numpy as np
 from .errors import InvalidInputError
 from .kernels import carve as _carve
 from .kernels import constrain as _constrain
-from .kernels import extract as _extract
+from .kernels import pipeline as _pipeline
+from .kernels import refine as _refine
 from .kernels.sort import hilbert_levels
 from .triangulation import check_triangulable, raise_for_delaunay_status
 
@@ -127,14 +129,6 @@ class Refinement:
     size_box: np.ndarray | None = None  # [x0, y0, dx, dy] of that grid
 
 
-def _mark_hull_segments(tv, tw, mk, n_tri, segs, seg_markers):
-    """Give every unconstrained hull edge a new segment id; returns the extended segments."""
-    new = _carve.constrain_hull(tv, tw, mk, n_tri, len(segs) + 1)
-    if len(new) == 0:
-        return segs, seg_markers
-    return np.vstack([segs, new]), np.concatenate([seg_markers, np.zeros(len(new), np.int64)])
-
-
 def _run_with_progress(kernel, progress, args):
     """Run the refinement kernel; with a progress callback, in a worker thread (the kernel
     releases the GIL) while this thread reports the Steiner count every half second and
@@ -183,89 +177,25 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     pts = pslg.points
     n = len(pts)
     check_triangulable(pts)
-    (order, tv, tw, mk, n_tri, n_duplicates, points_all, n_points, crossing_ids, segs, seg_index, drops,
-     delaunay_status, status) = _constrain.triangulate_pslg(pts, hilbert_levels(n),
-                                                            np.ascontiguousarray(pslg.segments, dtype=np.int64))
-    if status == _constrain.SEGMENT_OUT_OF_RANGE:
-        bad = int(drops[0])
-        raise InvalidInputError(
-            f"segment {bad} has endpoint {pslg.segments[bad].tolist()} out of range 0..{n - 1}")
-    raise_for_delaunay_status(delaunay_status, pts)
-    if status != _constrain.OK:
-        raise RuntimeError(f"segment recovery failed (status {status}); please report this input as a bug")
-    _warn_dropped_segments(drops)
-    seg_markers = pslg.segment_markers[seg_index]
-    if convex_hull:
-        # -c: the hull edges become segments (marker 0, so boundary marker 1 below)
-        segs, seg_markers = _mark_hull_segments(tv, tw, mk, n_tri, segs, seg_markers)
-    # --- carving
-    points_xy = points_all[:n_points]
-    state, region_attr, region_area, code, which = _carve.carve_domain(
-        points_xy, tv, tw, mk, n_tri, np.ascontiguousarray(pslg.holes, dtype=np.float64),
-        np.ascontiguousarray(pslg.regions, dtype=np.float64), convex_hull, ignore_holes)
-    if code != _carve.IN_DOMAIN:
-        _raise_for_carving(code, which, pslg.holes, pslg.regions)
-    if pslg.cell_seeds is not None and len(pslg.cell_seeds):
-        # -r: the input mesh's triangles, reproduced exactly because all their edges were
-        # inserted as segments; each gets its attribute and area bound from its centroid
-        cs = pslg.cell_seeds
-        tris = _carve.locate_seeds(points_xy, tv, tw, n_tri, np.ascontiguousarray(cs[:, :2]))
-        ok = tris >= 0
-        region_attr[tris[ok]] = np.nan_to_num(cs[ok, 2])
-        region_area[tris[ok]] = np.where(cs[ok, 3] > 0, cs[ok, 3], -1.0)
-        # what no input triangle covers (the input mesh's holes) is not part of the domain
-        covered = np.zeros(n_tri, dtype=bool)
-        covered[tris[ok]] = True
-        state[(state == _carve.ALIVE) & ~covered] = _carve.HOLE
-    if pslg.released_segments is not None and len(pslg.released_segments):
-        # the input mesh's interior edges were constraints only to rebuild it: free them
-        used = mk[: 3 * n_tri]  # (beyond n_tri the arrays are uninitialised)
-        released = np.zeros(int(used.max()) + 1, dtype=bool)
-        kept = np.searchsorted(seg_index, pslg.released_segments)
-        kept = kept[(kept < len(seg_index)) & (seg_index[np.minimum(kept, len(seg_index) - 1)] == pslg.released_segments)]
-        released[kept + 1] = True
-        used[released[used]] = 0
-    # vertex attributes in internal numbering (crossing vertices interpolate along the segment)
-    n_attrs = pslg.point_attributes.shape[1]
-    attrs_int = np.zeros((len(points_all), n_attrs))
-    if n_attrs:
-        attrs_int[:n] = pslg.point_attributes[order]
-    if n_points > n and attrs_int.shape[1]:
-        seg_rows = seg_index[crossing_ids[:, 0] - 1]
-        a_orig, b_orig = pslg.segments[seg_rows, 0], pslg.segments[seg_rows, 1]
-        pa, pb, pc = pts[a_orig], pts[b_orig], points_all[n:n_points]
-        t = np.linalg.norm(pc - pa, axis=1) / np.maximum(np.linalg.norm(pb - pa, axis=1), 1e-300)
-        attrs_int[n:n_points] = (1 - t)[:, None] * pslg.point_attributes[a_orig] + t[:, None] * pslg.point_attributes[b_orig]
-    n_steiner = 0
-    refine_status = 0
-    if refinement is not None:
-        from .kernels import refine as _refine
-
-        (points_all, attrs_int, n_points, tv, tw, mk, n_tri, live, region_attr, region_area,
-         n_steiner, refine_status, demand) = _run_with_progress(_refine.refine_carved, progress, (
-            points_all, attrs_int, n_points, n, tv, tw, mk, n_tri, state, region_attr, region_area,
-            np.ascontiguousarray(segs, dtype=np.int64), float(refinement.min_angle),
-            float(refinement.max_area), bool(refinement.region_areas), int(refinement.max_steiner),
-            int(refinement.no_steiner),
-            1 if refinement.conforming else (2 if refinement.segment_splitting else 0),
-            refinement.size_field if refinement.size_field is not None else np.zeros((0, 0)),
-            refinement.size_box if refinement.size_box is not None else np.zeros(4),
-        ))
-        if refine_status == _refine.TOO_MANY_TRIANGLES:
-            raise InvalidInputError(
-                f"the area bounds ask for about {demand:.3g} triangles, more than delmesh's "
-                f"mesh arrays can index ({_refine.MAX_TRIANGLES:.3g}): use a larger maximum area")
-        if refine_status == _refine.INTERRUPTED:
-            raise KeyboardInterrupt
-        region_attr = region_attr[:n_tri]
-        state = live[:n_tri]  # 1 = _carve.ALIVE
-        if refine_status == _refine.STOPPED:
-            raise RuntimeError("refinement exceeded its safety budget of Steiner points; please report this input")
-    # --- extraction
-    (triangles, neighbors, out_region, bfaces, bface_markers, used, out_points, markers,
-     attrs) = _extract.extract_mesh(tv, tw, mk, n_tri, state == _carve.ALIVE, order, n_points, region_attr,
-                                    seg_markers, pts, pslg.point_markers, points_all, attrs_int)
-    if pslg.released_segments is not None:  # -r: the input mesh's interior edges were only scaffolding
+    r = refinement if refinement is not None else _NO_REFINEMENT
+    seeds = pslg.cell_seeds if pslg.cell_seeds is not None else _NO_SEEDS
+    released = pslg.released_segments if pslg.released_segments is not None else _NO_ROWS
+    # (exact dtypes and C layout: any other combination would compile the kernel again)
+    (info, demand, triangles, neighbors, out_region, bfaces, bface_markers, used, out_points, markers,
+     attrs) = _run_with_progress(_pipeline.mesh_pslg, progress, (
+        pts, hilbert_levels(n), _c(pslg.segments, np.int64), _c(pslg.segment_markers, np.int64),
+        _c(pslg.point_markers, np.int64), _c(pslg.point_attributes, np.float64), _c(pslg.holes, np.float64),
+        _c(pslg.regions, np.float64), bool(convex_hull), bool(ignore_holes),
+        _c(seeds, np.float64), _c(released, np.int64), refinement is not None, float(r.min_angle), float(r.max_area), bool(r.region_areas),
+        int(r.max_steiner), int(r.no_steiner), 1 if r.conforming else (2 if r.segment_splitting else 0),
+        r.size_field if r.size_field is not None else _NO_FIELD,
+        r.size_box if r.size_box is not None else _NO_BOX,
+    ))
+    stage = info[_pipeline.INFO_STAGE]
+    if stage != _pipeline.FINISHED:
+        _raise_for_stage(info, demand, pslg)
+    _warn_dropped_segments(info[_pipeline.INFO_ZERO_SEGMENTS:_pipeline.INFO_FIRST_REPEATED + 1])
+    if released is not _NO_ROWS:  # -r: the input mesh's interior edges were only scaffolding
         helper = bface_markers == HELPER_MARKER
         bfaces, bface_markers = bfaces[~helper], bface_markers[~helper]
         markers[markers == HELPER_MARKER] = 0
@@ -278,8 +208,42 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         bface_markers=bface_markers,
         point_markers=markers,
         point_attributes=attrs,
-        n_duplicates=int(n_duplicates),
+        n_duplicates=int(info[_pipeline.INFO_DUPLICATES]),
         used=used,
-        n_steiner=int(n_steiner),
-        steiner_limit_reached=refine_status == 1,
+        n_steiner=int(info[_pipeline.INFO_STEINER]),
+        steiner_limit_reached=info[_pipeline.INFO_REFINE_STATUS] == _refine.STEINER_LIMIT,
     )
+
+
+_c = np.ascontiguousarray
+
+# what mesh_pslg gets for an absent argument (shared: the kernel does not write them)
+_NO_REFINEMENT = Refinement()
+_NO_SEEDS = np.zeros((0, 4))
+_NO_ROWS = np.zeros(0, dtype=np.int64)
+_NO_FIELD = np.zeros((0, 0))
+_NO_BOX = np.zeros(4)
+
+
+def _raise_for_stage(info: np.ndarray, demand: float, pslg: PSLG) -> None:
+    """Turn the stage that stopped mesh_pslg (info, see kernels/pipeline.py) into an exception."""
+    stage = info[_pipeline.INFO_STAGE]
+    if stage == _pipeline.STAGE_SEGMENTS:
+        if info[_pipeline.INFO_SEGMENT_STATUS] == _constrain.SEGMENT_OUT_OF_RANGE:
+            bad = int(info[_pipeline.INFO_WHICH])
+            raise InvalidInputError(
+                f"segment {bad} has endpoint {pslg.segments[bad].tolist()} out of range 0..{len(pslg.points) - 1}")
+        raise RuntimeError(f"segment recovery failed (status {info[_pipeline.INFO_SEGMENT_STATUS]}); "
+                           "please report this input as a bug")
+    if stage == _pipeline.STAGE_DELAUNAY:
+        raise_for_delaunay_status(int(info[_pipeline.INFO_DELAUNAY_STATUS]), pslg.points)
+    if stage == _pipeline.STAGE_CARVING:
+        _raise_for_carving(int(info[_pipeline.INFO_CODE]), int(info[_pipeline.INFO_WHICH]), pslg.holes, pslg.regions)
+    status = info[_pipeline.INFO_REFINE_STATUS]
+    if status == _refine.TOO_MANY_TRIANGLES:
+        raise InvalidInputError(
+            f"the area bounds ask for about {demand:.3g} triangles, more than delmesh's "
+            f"mesh arrays can index ({_refine.MAX_TRIANGLES:.3g}): use a larger maximum area")
+    if status == _refine.INTERRUPTED:
+        raise KeyboardInterrupt
+    raise RuntimeError("refinement exceeded its safety budget of Steiner points; please report this input")

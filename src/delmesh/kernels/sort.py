@@ -13,6 +13,7 @@ import numpy as np
 from ._config import kernel
 
 HILBERT_BITS = 16  # at most 2**16 cells per side: keys of at most 32 bits
+SMALL_SORT = 64  # up to this many keys, radix_argsort_u32 sorts by insertion
 
 
 def _hilbert_tables():
@@ -101,6 +102,16 @@ def radix_argsort_u32(keys, key_bits):
     """
     n = keys.shape[0]
     order = np.arange(n)
+    if n <= SMALL_SORT:
+        # a few dozen keys: insertion sort (each radix pass clears and scans 2048 buckets)
+        for i in range(1, n):
+            k = order[i]
+            j = i - 1
+            while j >= 0 and keys[order[j]] > keys[k]:
+                order[j + 1] = order[j]
+                j -= 1
+            order[j + 1] = k
+        return order
     scratch = np.empty(n, dtype=np.int64)
     radix_bits = 11
     buckets = 1 << radix_bits

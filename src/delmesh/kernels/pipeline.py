@@ -1,0 +1,190 @@
+"""The PSLG pipeline in one kernel call: CDT, carving, refinement, extraction.
+
+On small inputs (tens of vertices) the calls into compiled code and the numpy steps
+between the stages cost as much as the work itself: boxing a dozen arrays out of one
+kernel and into the next, and slicing and indexing in Python between them, was about
+half the time of a -pq run on face.poly. This driver runs the stage kernels
+(constrain.triangulate_pslg, carve.carve_domain, refine.refine_carved,
+extract.extract_mesh) back to back and returns only what the Grid needs, with one
+status record for the Python side (pslg.constrained_delaunay) to turn into errors and
+warnings. The stages stay separate kernels, each with its own tests.
+"""
+import numpy as np
+
+from ._config import kernel
+from .carve import ALIVE, HOLE, IN_DOMAIN, carve_domain, constrain_hull, locate_seeds
+from .constrain import OK, triangulate_pslg
+from .extract import extract_mesh
+from .refine import DONE, STEINER_LIMIT, refine_carved
+
+# Which stage stopped the run (INFO_STAGE); the detail is in the other info fields.
+FINISHED = 0
+STAGE_SEGMENTS = 1  # segment range check or recovery failed (INFO_SEGMENT_STATUS, INFO_WHICH: row)
+STAGE_DELAUNAY = 2  # the points cannot be triangulated (INFO_DELAUNAY_STATUS)
+STAGE_CARVING = 3  # a hole or region point is misplaced, or nothing is left (INFO_CODE, INFO_WHICH)
+STAGE_REFINEMENT = 4  # refinement stopped (INFO_REFINE_STATUS; INFO_DEMAND in demand)
+
+# Layout of the (N_INFO,) int64 info record.
+INFO_STAGE = 0
+INFO_SEGMENT_STATUS = 1
+INFO_DELAUNAY_STATUS = 2
+INFO_CODE = 3  # carving's code
+INFO_WHICH = 4  # the offending segment row, hole, or n_holes + region index
+INFO_DUPLICATES = 5  # duplicate points merged
+INFO_ZERO_SEGMENTS = 6  # zero-length segments dropped, and the first one's row
+INFO_FIRST_ZERO = 7
+INFO_REPEATED_SEGMENTS = 8  # repeated segments dropped, and the first one's row
+INFO_FIRST_REPEATED = 9
+INFO_STEINER = 10  # vertices added by refinement
+INFO_REFINE_STATUS = 11  # refine's status (DONE, STEINER_LIMIT, ...)
+INFO_CROSSINGS = 12  # vertices added at segment crossings
+N_INFO = 13
+
+
+@kernel
+def mesh_pslg(points, levels, segments, segment_markers, point_markers, point_attributes, holes, regions,
+              keep_hull, ignore_holes, cell_seeds, released_segments, refine_wanted, min_angle, max_area,
+              use_local_area, max_steiner, no_steiner, conforming, size_field, size_box, progress):
+    """Constrained Delaunay triangulation of a PSLG, carved, optionally refined, extracted.
+
+    points (n, 2) float64 (validated, n >= 3, in the exact range); levels: Hilbert depth;
+    segments (k, 2) int64 caller's vertex numbers (range-checked here) with markers (k,)
+    int64; point_markers (n,) int64; point_attributes (n, na) float64; holes (h, 2) and
+    regions (r, 4) float64 (see carve_domain); keep_hull (-c: the hull edges become
+    segments, marker 0), ignore_holes (-O); for -r, cell_seeds (m, 4) float64 rows [x,
+    y, attribute (NaN: none), max_area (<= 0: none)] at the centroids of the input
+    mesh's triangles (what no seed reaches is a hole) and released_segments (q,) int64
+    the segment rows that are constraints only to rebuild that mesh (freed before
+    refinement); refine_wanted and the goals min_angle ... size_box, progress as in
+    refine.refine_carved.
+
+    Returns (info (N_INFO,) int64 (INFO_* fields; INFO_STAGE FINISHED, or the stage that
+    stopped), demand (float: triangles the area bounds ask for), then extract_mesh's
+    results: triangles (m, 3), neighbors (m, 3), region attribute per triangle (m,)
+    float64, bfaces (b, 2), bface markers (b,), used (N,) bool, points (N, 2), point
+    markers (N,), point attributes (N, na)), all empty if a stage stopped.
+    """
+    n = points.shape[0]
+    na = point_attributes.shape[1]
+    info = np.zeros(N_INFO, dtype=np.int64)
+    (order, tv, tw, mk, n_tri, n_duplicates, points_all, n_points, crossing_ids, segs, seg_index, drops,
+     delaunay_status, segment_status) = triangulate_pslg(points, levels, segments)
+    info[INFO_SEGMENT_STATUS] = segment_status
+    info[INFO_DELAUNAY_STATUS] = delaunay_status
+    info[INFO_DUPLICATES] = n_duplicates
+    info[INFO_ZERO_SEGMENTS] = drops[0]
+    info[INFO_FIRST_ZERO] = drops[1]
+    info[INFO_REPEATED_SEGMENTS] = drops[2]
+    info[INFO_FIRST_REPEATED] = drops[3]
+    info[INFO_CROSSINGS] = n_points - n
+    if segment_status != OK:
+        info[INFO_STAGE] = STAGE_SEGMENTS
+        info[INFO_WHICH] = drops[0]
+        return (info, 0.0) + _nothing(na)
+    if delaunay_status != 0:
+        info[INFO_STAGE] = STAGE_DELAUNAY
+        return (info, 0.0) + _nothing(na)
+    seg_markers = np.empty(segs.shape[0], dtype=np.int64)
+    for i in range(segs.shape[0]):
+        seg_markers[i] = segment_markers[seg_index[i]]
+    if keep_hull:
+        hull = constrain_hull(tv, tw, mk, n_tri, segs.shape[0] + 1)
+        grown = np.empty((segs.shape[0] + hull.shape[0], 2), dtype=np.int64)
+        grown[: segs.shape[0]] = segs
+        grown[segs.shape[0]:] = hull
+        segs = grown
+        seg_markers = np.concatenate((seg_markers, np.zeros(hull.shape[0], dtype=np.int64)))
+    points_xy = points_all[:n_points]
+    state, region_attr, region_area, code, which = carve_domain(
+        points_xy, tv, tw, mk, n_tri, holes, regions, keep_hull, ignore_holes)
+    if code != IN_DOMAIN:
+        info[INFO_STAGE] = STAGE_CARVING
+        info[INFO_CODE] = code
+        info[INFO_WHICH] = which
+        return (info, 0.0) + _nothing(na)
+    if cell_seeds.shape[0]:
+        _apply_cell_seeds(points_xy, tv, tw, n_tri, cell_seeds, state, region_attr, region_area)
+    if released_segments.shape[0]:
+        _release_segments(mk, n_tri, seg_index, released_segments)
+    # vertex attributes in internal numbering; a crossing vertex interpolates along the
+    # first of its two segments
+    attrs = np.zeros((points_all.shape[0], na))
+    if na:
+        for i in range(n):
+            attrs[i] = point_attributes[order[i]]
+        for c in range(n_points - n):
+            row = seg_index[crossing_ids[c, 0] - 1]
+            a = segments[row, 0]
+            b = segments[row, 1]
+            length = np.sqrt((points[b, 0] - points[a, 0]) ** 2 + (points[b, 1] - points[a, 1]) ** 2)
+            s = np.sqrt((points_all[n + c, 0] - points[a, 0]) ** 2 + (points_all[n + c, 1] - points[a, 1]) ** 2)
+            s /= max(length, 1e-300)
+            attrs[n + c] = (1.0 - s) * point_attributes[a] + s * point_attributes[b]
+    keep = np.empty(n_tri, dtype=np.bool_)
+    demand = 0.0
+    if refine_wanted:
+        (points_all, attrs, n_points, tv, tw, mk, n_tri, live, region_attr, region_area, n_steiner,
+         refine_status, demand) = refine_carved(
+            points_all, attrs, n_points, n, tv, tw, mk, n_tri, state, region_attr, region_area, segs,
+            min_angle, max_area, use_local_area, max_steiner, no_steiner, conforming, size_field, size_box,
+            progress)
+        info[INFO_STEINER] = n_steiner
+        info[INFO_REFINE_STATUS] = refine_status
+        if refine_status != DONE and refine_status != STEINER_LIMIT:  # the limit: only a warning
+            info[INFO_STAGE] = STAGE_REFINEMENT
+            return (info, demand) + _nothing(na)
+        keep = np.empty(n_tri, dtype=np.bool_)
+        for t in range(n_tri):
+            keep[t] = live[t] == ALIVE  # refine's LIVE is carving's ALIVE
+    else:
+        for t in range(n_tri):
+            keep[t] = state[t] == ALIVE
+    return (info, demand) + extract_mesh(tv, tw, mk, n_tri, keep, order, n_points, region_attr, seg_markers,
+                                         points, point_markers, points_all, attrs)
+
+
+@kernel
+def _nothing(na):
+    """extract_mesh's results for no mesh (a stage stopped)."""
+    empty3 = np.zeros((0, 3), dtype=np.int64)
+    empty2 = np.zeros((0, 2), dtype=np.int64)
+    empty = np.zeros(0, dtype=np.int64)
+    return (empty3, empty3, np.zeros(0), empty2, empty, np.zeros(0, dtype=np.bool_), np.zeros((0, 2)), empty,
+            np.zeros((0, na)))
+
+
+@kernel
+def _apply_cell_seeds(points, tv, tw, n_tri, cell_seeds, state, region_attr, region_area):
+    """-r: each input triangle is reproduced exactly (all its edges are segments); it gets
+    the attribute and area bound of its seed. What no input triangle covers (the input
+    mesh's holes) is carved away."""
+    tris = locate_seeds(points, tv, tw, n_tri, np.ascontiguousarray(cell_seeds[:, :2]))
+    covered = np.zeros(n_tri, dtype=np.bool_)
+    for i in range(tris.shape[0]):
+        t = tris[i]
+        if t < 0:
+            continue
+        attribute = cell_seeds[i, 2]
+        region_attr[t] = 0.0 if np.isnan(attribute) else attribute
+        region_area[t] = cell_seeds[i, 3] if cell_seeds[i, 3] > 0.0 else -1.0
+        covered[t] = True
+    for t in range(n_tri):
+        if state[t] == ALIVE and not covered[t]:
+            state[t] = HOLE
+
+
+@kernel
+def _release_segments(edge_mark, n_tri, seg_index, released_segments):
+    """-r: unmark the edges of the given input segment rows (constraints only to rebuild
+    the input mesh). seg_index (s,) increasing: the input row of segment id i + 1."""
+    top = 0
+    for e in range(3 * n_tri):
+        top = max(top, edge_mark[e])
+    released = np.zeros(top + 1, dtype=np.bool_)
+    for row in released_segments:
+        j = np.searchsorted(seg_index, row)
+        if j < seg_index.shape[0] and seg_index[j] == row and j + 1 <= top:
+            released[j + 1] = True
+    for e in range(3 * n_tri):
+        if edge_mark[e] > 0 and released[edge_mark[e]]:
+            edge_mark[e] = 0
