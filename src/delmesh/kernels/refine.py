@@ -601,8 +601,6 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     if not (corner_angle[:n_input] < cluster_angle).any():
         cluster_corners = corner_angle[:0]
     _set_vertex_edges(tri_vertex, n_tri, vertex_edge)
-    # queue of bad triangles as (t, a, b, c), to detect stale entries
-    entries, meta = _queue_new(n_tri)
     stack = np.empty(4 * n_tri + 64, dtype=np.int64)
     hits = np.empty((16, 2), dtype=np.int64)  # encroached subsegments of one Steiner point
     has_quality = min_angle > 0.0
@@ -622,8 +620,12 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     # subsegments to split, as (u, v); room for every constrained half-edge at the start
     enc = np.empty((4 * ROOM + (_count_marked(edge_mark, n_tri) if check_segments else 0), 2), dtype=np.int64)
     n_enc = _encroached_initially(points, tri_vertex, twin, edge_mark, state, n_tri, lens, enc) if check_segments else 0
-    # n_tri pushes fill at most n_tri / BLOCK blocks plus one started block per class
-    entries = _queue_reserve(entries, meta, n_tri // BLOCK + N_BUCKETS + 1)
+    # The initial n_tri pushes fill at most n_tri / BLOCK blocks plus one started block
+    # per class, and never more than one block each (for small meshes the smaller bound:
+    # the other is a 160 KB allocation, beyond malloc's mmap threshold, on every call);
+    # then the ROOM the loop wants free before it starts (else it would stop to grow).
+    # Entries are (t, a, b, c), so that stale ones are recognised.
+    entries, meta = _queue_new(min(n_tri, n_tri // BLOCK + N_BUCKETS + 1) + ROOM)
     _queue_initially(points, tri_vertex, edge_mark, state, max_area_of, n_tri, sin2, max_area, use_local_area,
                      entries, meta, size_field, size_box, vertex_segment, seg_ends, cluster_corners, n_input)
 
@@ -1087,12 +1089,11 @@ Q_TAIL_POS = Q_HEADS + 3 * N_BUCKETS
 
 
 @kernel
-def _queue_new(capacity):
-    """An empty bucketed priority queue of bad triangles for about ``capacity`` entries:
-    (entries, meta). An entry is [t, a, b, c]; (a, b, c) is the triangle's vertices when
+def _queue_new(n_blocks):
+    """An empty bucketed priority queue of bad triangles with room for ``n_blocks``
+    blocks of BLOCK entries (each push needs at most one new block): (entries, meta). An entry is [t, a, b, c]; (a, b, c) is the triangle's vertices when
     queued, so that a stale entry (the slot now holds another triangle) is recognised
     and skipped."""
-    n_blocks = max(capacity // BLOCK + 1, 64)
     entries = np.empty((n_blocks * (BLOCK + 1), 4), dtype=np.int32)
     meta = np.full(Q_HEADS + 4 * N_BUCKETS, -1, dtype=np.int64)
     meta[Q_COUNT] = 0
