@@ -11,6 +11,7 @@ from scipy.spatial import Delaunay as QhullDelaunay
 import delmesh
 from delmesh import DegenerateInputError, DuplicatePointsWarning, InvalidInputError
 from delmesh.kernels.extract import hull_cycle
+from delmesh.kernels.inputs import all_finite
 from delmesh.kernels.sort import SMALL_SORT, radix_argsort_u32
 from delmesh.kernels.trimesh import is_ghost, next_edge
 from delmesh.triangulation import triangulate_points
@@ -59,6 +60,17 @@ def test_argsort_kernel_is_numpys_stable_argsort(n):
     for bits in (4, 12, 32):
         keys = rng.integers(0, 2**bits, n, dtype=np.uint64).astype(np.uint32)
         assert np.array_equal(radix_argsort_u32(keys, bits), np.argsort(keys, kind="stable"))
+
+
+def test_finite_scan_kernel_agrees_with_numpy():
+    rng = np.random.default_rng(5)
+    for shape in [(0, 2), (1, 2), (7, 2), (50, 4), (3, 0)]:
+        for bad in (None, np.nan, np.inf, -np.inf):
+            values = rng.random(shape)
+            if bad is not None and values.size:
+                values[rng.integers(shape[0]), rng.integers(shape[1])] = bad
+            for columns in range(shape[1] + 1):
+                assert all_finite(values, columns) == bool(np.isfinite(values[:, :columns]).all())
 
 
 def test_brute_force_empty_circumcircles():

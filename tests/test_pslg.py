@@ -226,6 +226,11 @@ def test_large_polygon_area_and_recovery():
         ({"vertices": [[0, 0], [1, 0], [np.nan, 1]], "segments": [[0, 1]]}, "non-finite"),
         ({"vertices": [[0, 0], [1, 0], [0, 1]], "segments": [[0, 1.5]]}, "integer"),
         ({"vertices": [[0, 0], [1, 0], [0, 1]], "segments": [[0, 1], [1, 2], [2, 0]], "holes": [[np.nan, 0]]}, "non-finite"),
+        ({"vertices": [[0, 0], [1, 0], [0, 1]], "segments": [[0, 1], [1, 2], [2, 0]],
+          "regions": [[0.2, np.inf, 1, 0.1]]}, "regions: non-finite"),
+        ({"vertices": [[0, 0], [1, 0], [0, 1]], "vertex_attributes": [[1.0], [np.nan], [2.0]]},
+         "vertex_attributes: non-finite"),
+        ({"vertices": [[0, 0], [1, 0], [0, 1]], "vertex_markers": [[1.0], [np.nan], [2.0]]}, "expected integers"),
     ],
 )
 def test_bad_pslgs_raise(d, match):

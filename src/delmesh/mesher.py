@@ -22,6 +22,7 @@ from .errors import InvalidInputError, NotYetImplementedError, OptionsError
 from .grid import Grid
 from .options import Options
 from .pslg import HELPER_MARKER, PSLG, Refinement, constrained_delaunay
+from .kernels.inputs import all_finite
 from .triangulation import DuplicatePointsWarning, triangulate_points, validate_points
 
 
@@ -178,9 +179,10 @@ def _float_rows(value, name: str, width: int) -> np.ndarray:
         arr = np.column_stack([arr, -np.ones(len(arr))])
     if arr.ndim != 2 or arr.shape[1] != width:
         raise InvalidInputError(f"{name}: expected shape (r, {width}), got {arr.shape}")
-    if not np.isfinite(arr[:, :2]).all():
+    arr = np.ascontiguousarray(arr)
+    if not all_finite(arr, 2):
         raise InvalidInputError(f"{name}: non-finite coordinates")
-    return np.ascontiguousarray(arr)
+    return arr
 
 
 def _column_block(value, n: int, name: str, dtype) -> np.ndarray:
@@ -195,9 +197,12 @@ def _column_block(value, n: int, name: str, dtype) -> np.ndarray:
     # dtype kinds rather than np.issubdtype (a microsecond a call, on every small input)
     if arr.dtype.kind not in "iuf":
         raise InvalidInputError(f"{name}: expected numbers, got dtype {arr.dtype}")
-    if np.dtype(dtype).kind == "f" and arr.dtype.kind == "f" and not np.isfinite(arr).all():
-        raise InvalidInputError(f"{name}: non-finite values")
-    if np.dtype(dtype).kind in "iu" and arr.dtype.kind == "f":
+    if arr.dtype.kind == "f":
+        if dtype is np.float64:
+            arr = np.ascontiguousarray(arr, dtype=np.float64)
+            if not all_finite(arr, arr.shape[1]):
+                raise InvalidInputError(f"{name}: non-finite values")
+            return arr
         if not (np.isfinite(arr).all() and (arr == np.round(arr)).all()):
             raise InvalidInputError(f"{name}: expected integers")
     return np.ascontiguousarray(arr, dtype=dtype)

@@ -20,6 +20,7 @@ from .kernels import carve as _carve
 from .kernels import constrain as _constrain
 from .kernels import pipeline as _pipeline
 from .kernels import refine as _refine
+from .kernels.inputs import all_finite
 from .kernels.sort import hilbert_levels
 from .triangulation import check_triangulable, raise_for_delaunay_status
 
@@ -56,7 +57,7 @@ class PSLG:
         """Check what the kernels do not: hole and region coordinates finite. (Segment
         endpoints are range-checked by constrain.triangulate_pslg.)"""
         for name, arr in (("holes", self.holes), ("regions", self.regions)):
-            if arr.size and not np.isfinite(arr[:, :2]).all():
+            if len(arr) and not all_finite(np.ascontiguousarray(arr, dtype=np.float64), 2):
                 raise InvalidInputError(f"{name}: non-finite coordinates")
 
 
@@ -191,10 +192,11 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         r.size_field if r.size_field is not None else _NO_FIELD,
         r.size_box if r.size_box is not None else _NO_BOX,
     ))
-    stage = info[_pipeline.INFO_STAGE]
-    if stage != _pipeline.FINISHED:
+    info = info.tolist()  # (Python ints: cheaper to read one by one)
+    if info[_pipeline.INFO_STAGE] != _pipeline.FINISHED:
         _raise_for_stage(info, demand, pslg)
-    _warn_dropped_segments(info[_pipeline.INFO_ZERO_SEGMENTS:_pipeline.INFO_FIRST_REPEATED + 1])
+    if info[_pipeline.INFO_ZERO_SEGMENTS] or info[_pipeline.INFO_REPEATED_SEGMENTS]:
+        _warn_dropped_segments(info[_pipeline.INFO_ZERO_SEGMENTS:_pipeline.INFO_FIRST_REPEATED + 1])
     if released is not _NO_ROWS:  # -r: the input mesh's interior edges were only scaffolding
         helper = bface_markers == HELPER_MARKER
         bfaces, bface_markers = bfaces[~helper], bface_markers[~helper]
@@ -208,9 +210,9 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         bface_markers=bface_markers,
         point_markers=markers,
         point_attributes=attrs,
-        n_duplicates=int(info[_pipeline.INFO_DUPLICATES]),
+        n_duplicates=info[_pipeline.INFO_DUPLICATES],
         used=used,
-        n_steiner=int(info[_pipeline.INFO_STEINER]),
+        n_steiner=info[_pipeline.INFO_STEINER],
         steiner_limit_reached=info[_pipeline.INFO_REFINE_STATUS] == _refine.STEINER_LIMIT,
     )
 
@@ -225,7 +227,7 @@ _NO_FIELD = np.zeros((0, 0))
 _NO_BOX = np.zeros(4)
 
 
-def _raise_for_stage(info: np.ndarray, demand: float, pslg: PSLG) -> None:
+def _raise_for_stage(info: list[int], demand: float, pslg: PSLG) -> None:
     """Turn the stage that stopped mesh_pslg (info, see kernels/pipeline.py) into an exception."""
     stage = info[_pipeline.INFO_STAGE]
     if stage == _pipeline.STAGE_SEGMENTS:

@@ -16,7 +16,8 @@ import numpy as np
 from .errors import DegenerateInputError, InvalidInputError
 from .kernels import delaunay as _delaunay
 from .kernels import extract as _extract
-from .kernels.sort import hilbert_levels, magnitude_range
+from .kernels.inputs import all_finite, magnitude_range
+from .kernels.sort import hilbert_levels
 
 
 def validate_points(points, name: str = "points") -> np.ndarray:
@@ -37,7 +38,7 @@ def validate_points(points, name: str = "points") -> np.ndarray:
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise InvalidInputError(f"{name}: expected shape (n, 2), got {arr.shape}")
     arr = np.ascontiguousarray(arr, dtype=np.float64)
-    if not np.isfinite(arr).all():
+    if not all_finite(arr, 2):
         finite = np.isfinite(arr).all(axis=1)  # (per row: 6x slower, so only on bad input)
         bad = int(np.flatnonzero(~finite)[0])
         raise InvalidInputError(

@@ -54,20 +54,22 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
         if point_attributes.shape[1]:
             out["vertex_attributes"] = np.array(point_attributes)
         if not options.no_boundary_markers:
-            out["vertex_markers"] = _col(point_markers, np.int32)
+            out["vertex_markers"] = _col32(point_markers)
+    # (the Grid's arrays are C-contiguous int64: astype makes the int32 copies PyPI
+    # triangle returns, writable, in one step)
     regions = _rows(tri.get("regions"))
     if not options.no_ele_output:
-        out["triangles"] = _i32(cells)
+        out["triangles"] = cells.astype(np.int32)
         # Triangle adds the regional attribute (-A) only to a PSLG with regions.
         if options.regional_attributes and options.pslg and len(regions) and grid.cell_attributes.shape[1]:
             out["triangle_attributes"] = np.array(grid.cell_attributes, dtype=np.float64)
     if options.neighbors:
-        out["neighbors"] = _i32(grid.neighbors)
+        out["neighbors"] = grid.neighbors.astype(np.int32)
     if (options.convex_hull or options.pslg) and not options.no_poly_output:
         # Triangle lists hull segments with the domain on their right.
         out["segments"] = _i32(grid.bfaces[:, ::-1])
         if not options.no_boundary_markers:
-            out["segment_markers"] = _col(grid.bface_regions, np.int32)
+            out["segment_markers"] = _col32(grid.bface_regions)
         if options.pslg:
             holes = _rows(tri.get("holes"))
             if len(holes):
@@ -75,16 +77,25 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
             if len(regions):
                 out["regions"] = regions
     if options.edges:
-        out["edges"] = _i32(grid.edges)
+        out["edges"] = grid.edges.astype(np.int32)
         if not options.no_boundary_markers:
-            out["edge_markers"] = _col(grid.edge_markers, np.int32)
+            out["edge_markers"] = _col32(grid.edge_markers)
     return out
+
+
+def _col32(a: np.ndarray) -> np.ndarray:
+    """A Grid's (n,) int64 column as PyPI triangle's (n, 1) int32 (a new array)."""
+    return a.astype(np.int32).reshape(-1, 1)
+
+
+_NO_ROWS = np.zeros((0, 0))
+_NO_ROWS.setflags(write=False)
 
 
 def _rows(value) -> np.ndarray:
     """An optional input table (holes, regions) as a float64 2-d array; (0, 0) if absent."""
     if value is None:
-        return np.zeros((0, 0))
+        return _NO_ROWS  # (never returned to the caller: only its length is read)
     arr = np.array(value, dtype=np.float64)
     return arr.reshape(len(arr), -1) if arr.size else np.zeros((0, 0))
 

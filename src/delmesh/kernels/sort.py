@@ -150,19 +150,3 @@ def gather_rows(points, order):
         out[i, 0] = points[k, 0]
         out[i, 1] = points[k, 1]
     return out
-
-
-@kernel
-def magnitude_range(points):
-    """(smallest nonzero, largest) absolute coordinate of (n, 2) float64 points
-    ((inf, 0) if all are zero)."""
-    small = np.inf
-    big = 0.0
-    for i in range(points.shape[0]):
-        for k in range(2):
-            a = abs(points[i, k])
-            if a > big:
-                big = a
-            if 0.0 < a < small:
-                small = a
-    return small, big
