@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
+MAX_SMALL_REPEATS = 500
 
 
 def square() -> dict:
@@ -53,7 +54,23 @@ def main() -> None:
     print(f"{'case':<26}{'delmesh s':>11}{'triangle s':>12}{'time ratio':>12}{'triangles':>11}{'Triangle':>11}{'count ratio':>13}")
     for name, d, switches in cases:
         ours, theirs, ratios = [], [], []
-        for _ in range(args.repeats):
+        # A small case (a pair of calls under 10 ms) gets an untimed pair first (caches,
+        # allocator), then enough alternating pairs to be timed for about 0.3 s: three
+        # calls of 0.1 ms each measured mostly the noise of this shared machine.
+        # A large case counts its first pair as the first run.
+        t0 = time.perf_counter()
+        out = compat.triangulate(d, switches)
+        t1 = time.perf_counter()
+        ref = triangle.triangulate(d, switches)
+        t2 = time.perf_counter()
+        repeats = args.repeats - 1
+        if t2 - t0 > 0.01:
+            ours.append(t1 - t0)
+            theirs.append(t2 - t1)
+            ratios.append((t1 - t0) / (t2 - t1))
+        else:
+            repeats = max(args.repeats, min(MAX_SMALL_REPEATS, int(0.3 / (t2 - t0))))
+        for _ in range(repeats):
             t0 = time.perf_counter()
             out = compat.triangulate(d, switches)
             t1 = time.perf_counter()
