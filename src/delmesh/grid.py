@@ -98,7 +98,8 @@ class Grid:
         cell_regions None means 1 everywhere, cell_attributes None no columns."""
         m = len(cells)
         if cell_regions is None:
-            cell_regions = np.ones(m, dtype=np.int64)
+            cell_regions = np.empty(m, dtype=np.int64)
+            cell_regions.fill(1)  # (np.ones is Python code around these two calls)
         if cell_attributes is None:
             cell_attributes = np.zeros((m, 0))
         grid = object.__new__(cls)

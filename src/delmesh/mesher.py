@@ -179,10 +179,8 @@ def _float_rows(value, name: str, width: int) -> np.ndarray:
         arr = np.column_stack([arr, -np.ones(len(arr))])
     if arr.ndim != 2 or arr.shape[1] != width:
         raise InvalidInputError(f"{name}: expected shape (r, {width}), got {arr.shape}")
-    arr = np.ascontiguousarray(arr)
-    if not all_finite(arr, 2):
-        raise InvalidInputError(f"{name}: non-finite coordinates")
-    return arr
+    # (finite coordinates: checked by the pipeline kernel, which reads them anyway)
+    return np.ascontiguousarray(arr)
 
 
 def _column_block(value, n: int, name: str, dtype) -> np.ndarray:

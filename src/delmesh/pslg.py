@@ -20,9 +20,7 @@ from .kernels import carve as _carve
 from .kernels import constrain as _constrain
 from .kernels import pipeline as _pipeline
 from .kernels import refine as _refine
-from .kernels.inputs import all_finite
-from .kernels.sort import hilbert_levels
-from .triangulation import check_triangulable, raise_for_delaunay_status
+from .triangulation import check_exact_range, check_triangulable, raise_for_delaunay_status
 
 
 HELPER_MARKER = -(2**62)  # segment marker of -r scaffolding edges (see mesher.read_mesh_input)
@@ -52,13 +50,6 @@ class PSLG:
     # mesh's triangles, and the indices of segments that only rebuild that mesh.
     cell_seeds: np.ndarray | None = None
     released_segments: np.ndarray | None = None
-
-    def validate(self) -> None:
-        """Check what the kernels do not: hole and region coordinates finite. (Segment
-        endpoints are range-checked by constrain.triangulate_pslg.)"""
-        for name, arr in (("holes", self.holes), ("regions", self.regions)):
-            if len(arr) and not all_finite(np.ascontiguousarray(arr, dtype=np.float64), 2):
-                raise InvalidInputError(f"{name}: non-finite coordinates")
 
 
 @dataclass
@@ -174,17 +165,17 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     progress(steiner_points, seconds) called every half second during refinement.
     Raises DegenerateInputError / InvalidInputError (KeyboardInterrupt if interrupted).
     """
-    pslg.validate()
     pts = pslg.points
     n = len(pts)
-    check_triangulable(pts)
+    if n < 3:
+        check_triangulable(pts)  # raises
     r = refinement if refinement is not None else _NO_REFINEMENT
     seeds = pslg.cell_seeds if pslg.cell_seeds is not None else _NO_SEEDS
     released = pslg.released_segments if pslg.released_segments is not None else _NO_ROWS
     # (exact dtypes and C layout: any other combination would compile the kernel again)
     (info, demand, triangles, neighbors, out_region, bfaces, bface_markers, used, out_points, markers,
      attrs) = _run_with_progress(_pipeline.mesh_pslg, progress, (
-        pts, hilbert_levels(n), _c(pslg.segments, np.int64), _c(pslg.segment_markers, np.int64),
+        pts, _c(pslg.segments, np.int64), _c(pslg.segment_markers, np.int64),
         _c(pslg.point_markers, np.int64), _c(pslg.point_attributes, np.float64), _c(pslg.holes, np.float64),
         _c(pslg.regions, np.float64), bool(convex_hull), bool(ignore_holes),
         _c(seeds, np.float64), _c(released, np.int64), refinement is not None, float(r.min_angle), float(r.max_area), bool(r.region_areas),
@@ -230,6 +221,12 @@ _NO_BOX = np.zeros(4)
 def _raise_for_stage(info: list[int], demand: float, pslg: PSLG) -> None:
     """Turn the stage that stopped mesh_pslg (info, see kernels/pipeline.py) into an exception."""
     stage = info[_pipeline.INFO_STAGE]
+    if stage == _pipeline.STAGE_INPUT:
+        code = info[_pipeline.INFO_CODE]
+        if code == _pipeline.BAD_MAGNITUDES:
+            check_exact_range(pslg.points)  # raises, with the magnitudes
+        name = "holes" if code == _pipeline.BAD_HOLE else "regions"
+        raise InvalidInputError(f"{name}: non-finite coordinates (row {info[_pipeline.INFO_WHICH]})")
     if stage == _pipeline.STAGE_SEGMENTS:
         if info[_pipeline.INFO_SEGMENT_STATUS] == _constrain.SEGMENT_OUT_OF_RANGE:
             bad = int(info[_pipeline.INFO_WHICH])

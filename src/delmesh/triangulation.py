@@ -16,7 +16,7 @@ import numpy as np
 from .errors import DegenerateInputError, InvalidInputError
 from .kernels import delaunay as _delaunay
 from .kernels import extract as _extract
-from .kernels.inputs import all_finite, magnitude_range
+from .kernels.inputs import EXACT_RANGE, all_finite, in_exact_range, magnitude_range
 from .kernels.sort import hilbert_levels
 
 
@@ -48,16 +48,13 @@ def validate_points(points, name: str = "points") -> np.ndarray:
     return arr
 
 
-# The exact predicates are exact when the nonzero coordinate magnitudes of one input lie
-# within ~1e134 of each other (kernels/predicates.py); beyond that products underflow.
-EXACT_RANGE = 1e130
 
 
 def check_exact_range(points: np.ndarray, name: str = "points") -> None:
     """Raise InvalidInputError if the (n, 2) float64 points mix magnitudes too far apart
     for exact arithmetic (a coordinate of 1e-300 next to 1.0): the mesh could be wrong."""
-    small, big = magnitude_range(points)
-    if big > 0.0 and big / small > EXACT_RANGE:
+    if not in_exact_range(points):
+        small, big = magnitude_range(points)
         raise InvalidInputError(
             f"{name}: coordinates range in magnitude from {small:.3g} to {big:.3g}, more than "
             f"{EXACT_RANGE:.0e} apart, beyond the exact predicates' range; round the tiny "

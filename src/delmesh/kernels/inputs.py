@@ -9,6 +9,10 @@ import numpy as np
 
 from ._config import kernel
 
+# The exact predicates are exact when the nonzero coordinate magnitudes of one input lie
+# within ~1e134 of each other (kernels/predicates.py); beyond that products underflow.
+EXACT_RANGE = 1e130
+
 
 @kernel
 def all_finite(values, columns):
@@ -35,3 +39,11 @@ def magnitude_range(points):
             if 0.0 < a < small:
                 small = a
     return small, big
+
+
+@kernel
+def in_exact_range(points):
+    """False if the (n, 2) float64 points' nonzero magnitudes lie more than EXACT_RANGE
+    apart (see magnitude_range)."""
+    small, big = magnitude_range(points)
+    return not (big > 0.0 and big / small > EXACT_RANGE)

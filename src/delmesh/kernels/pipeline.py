@@ -9,13 +9,17 @@ extract.extract_mesh) back to back and returns only what the Grid needs, with on
 status record for the Python side (pslg.constrained_delaunay) to turn into errors and
 warnings. The stages stay separate kernels, each with its own tests.
 """
+import math
+
 import numpy as np
 
 from ._config import kernel
 from .carve import ALIVE, HOLE, IN_DOMAIN, carve_domain, constrain_hull, locate_seeds
 from .constrain import OK, triangulate_pslg
 from .extract import extract_mesh
+from .inputs import in_exact_range
 from .refine import DONE, STEINER_LIMIT, refine_carved
+from .sort import hilbert_levels
 
 # Which stage stopped the run (INFO_STAGE); the detail is in the other info fields.
 FINISHED = 0
@@ -23,6 +27,12 @@ STAGE_SEGMENTS = 1  # segment range check or recovery failed (INFO_SEGMENT_STATU
 STAGE_DELAUNAY = 2  # the points cannot be triangulated (INFO_DELAUNAY_STATUS)
 STAGE_CARVING = 3  # a hole or region point is misplaced, or nothing is left (INFO_CODE, INFO_WHICH)
 STAGE_REFINEMENT = 4  # refinement stopped (INFO_REFINE_STATUS; INFO_DEMAND in demand)
+STAGE_INPUT = 5  # INFO_CODE: BAD_HOLE / BAD_REGION (INFO_WHICH: the row) or BAD_MAGNITUDES
+
+# INFO_CODE of STAGE_INPUT
+BAD_HOLE = 1  # a hole point has a non-finite coordinate
+BAD_REGION = 2  # a region point has a non-finite coordinate
+BAD_MAGNITUDES = 3  # the points' magnitudes lie too far apart for exact arithmetic
 
 # Layout of the (N_INFO,) int64 info record.
 INFO_STAGE = 0
@@ -42,13 +52,13 @@ N_INFO = 13
 
 
 @kernel
-def mesh_pslg(points, levels, segments, segment_markers, point_markers, point_attributes, holes, regions,
+def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes, holes, regions,
               keep_hull, ignore_holes, cell_seeds, released_segments, refine_wanted, min_angle, max_area,
               use_local_area, max_steiner, no_steiner, conforming, size_field, size_box, progress):
     """Constrained Delaunay triangulation of a PSLG, carved, optionally refined, extracted.
 
-    points (n, 2) float64 (validated, n >= 3, in the exact range); levels: Hilbert depth;
-    segments (k, 2) int64 caller's vertex numbers (range-checked here) with markers (k,)
+    points (n, 2) float64 (finite, n >= 3; their magnitudes are checked here, as are the
+    hole and region coordinates, which must be finite: STAGE_INPUT); segments (k, 2) int64 caller's vertex numbers (range-checked here) with markers (k,)
     int64; point_markers (n,) int64; point_attributes (n, na) float64; holes (h, 2) and
     regions (r, 4) float64 (see carve_domain); keep_hull (-c: the hull edges become
     segments, marker 0), ignore_holes (-O); for -r, cell_seeds (m, 4) float64 rows [x,
@@ -67,8 +77,23 @@ def mesh_pslg(points, levels, segments, segment_markers, point_markers, point_at
     n = points.shape[0]
     na = point_attributes.shape[1]
     info = np.zeros(N_INFO, dtype=np.int64)
+    info[INFO_STAGE] = STAGE_INPUT
+    for i in range(holes.shape[0]):
+        if not (math.isfinite(holes[i, 0]) and math.isfinite(holes[i, 1])):
+            info[INFO_CODE] = BAD_HOLE
+            info[INFO_WHICH] = i
+            return (info, 0.0) + _nothing(na)
+    for i in range(regions.shape[0]):
+        if not (math.isfinite(regions[i, 0]) and math.isfinite(regions[i, 1])):
+            info[INFO_CODE] = BAD_REGION
+            info[INFO_WHICH] = i
+            return (info, 0.0) + _nothing(na)
+    if not in_exact_range(points):
+        info[INFO_CODE] = BAD_MAGNITUDES
+        return (info, 0.0) + _nothing(na)
+    info[INFO_STAGE] = FINISHED
     (order, tv, tw, mk, n_tri, n_duplicates, points_all, n_points, crossing_ids, segs, seg_index, drops,
-     delaunay_status, segment_status) = triangulate_pslg(points, levels, segments)
+     delaunay_status, segment_status) = triangulate_pslg(points, hilbert_levels(n), segments)
     info[INFO_SEGMENT_STATUS] = segment_status
     info[INFO_DELAUNAY_STATUS] = delaunay_status
     info[INFO_DUPLICATES] = n_duplicates

@@ -10,7 +10,7 @@ comparison sort at 1e6 keys. The grid is only as fine as the point count needs.
 """
 import numpy as np
 
-from ._config import kernel
+from ._config import helper, kernel
 
 HILBERT_BITS = 16  # at most 2**16 cells per side: keys of at most 32 bits
 SMALL_SORT = 64  # up to this many keys, radix_argsort_u32 sorts by insertion
@@ -46,9 +46,11 @@ def _hilbert_tables():
 _DIGIT, _NEXT_STATE = _hilbert_tables()
 
 
+@helper
 def hilbert_levels(n):
     """Levels of the curve worth computing for n points: about 4 points per finest cell
-    would leave ties, so go 3 levels (64 cells per point) deeper than log4(n)."""
+    would leave ties, so go 3 levels (64 cells per point) deeper than log4(n).
+    (Compiled, so that kernels can call it too.)"""
     levels = 3
     while (1 << (2 * (levels - 3))) < n and levels < HILBERT_BITS:
         levels += 1
