@@ -94,12 +94,9 @@ def read_input(source) -> PSLG:
         pts = validate_points(source["vertices"], "vertices")
         n = len(pts)
         attrs = _column_block(source.get("vertex_attributes"), n, "vertex_attributes", np.float64)
-        markers = _column_block(source.get("vertex_markers"), n, "vertex_markers", np.int64)
-        markers = markers[:, 0].copy() if markers.shape[1] else np.zeros(n, np.int64)
+        markers = _marker_column(source.get("vertex_markers"), n, "vertex_markers")
         segments = _index_block(source.get("segments"), "segments", 2)
-        k = len(segments)
-        seg_markers = _column_block(source.get("segment_markers"), k, "segment_markers", np.int64)
-        seg_markers = seg_markers[:, 0].copy() if seg_markers.shape[1] else np.zeros(k, np.int64)
+        seg_markers = _marker_column(source.get("segment_markers"), len(segments), "segment_markers")
         holes = _float_rows(source.get("holes"), "holes", 2)
         regions = _float_rows(source.get("regions"), "regions", 4)
         return PSLG(pts, markers, attrs, segments, seg_markers, holes, regions)
@@ -181,6 +178,18 @@ def _float_rows(value, name: str, width: int) -> np.ndarray:
         raise InvalidInputError(f"{name}: expected shape (r, {width}), got {arr.shape}")
     # (finite coordinates: checked by the pipeline kernel, which reads them anyway)
     return np.ascontiguousarray(arr)
+
+
+def _marker_column(value, n: int, name: str) -> np.ndarray:
+    """Optional markers, (n,) or PyPI triangle's (n, 1) (further columns are ignored), as
+    a new (n,) int64 array; zeros when absent."""
+    if value is None:
+        return np.zeros(n, np.int64)
+    arr = np.asarray(value)
+    if arr.ndim == 2 and arr.shape[1] and arr.dtype.kind in "iu" and arr.shape[0] == n:
+        return arr[:, 0].astype(np.int64)  # the common case, in one copy
+    block = _column_block(arr, n, name, np.int64)
+    return block[:, 0].copy() if block.shape[1] else np.zeros(n, np.int64)
 
 
 def _column_block(value, n: int, name: str, dtype) -> np.ndarray:
