@@ -261,3 +261,60 @@ def test_grid_is_read_only_and_leaves_the_callers_arrays_alone(switches):
                  "point_attributes", "cell_attributes", "neighbors"):
         assert not getattr(grid, name).flags.writeable, name
     assert not np.shares_memory(grid.points, pts)
+
+
+def test_every_input_path_reaches_the_pipeline_kernel_with_the_same_types():
+    """The pipeline kernel takes the PSLG's arrays as they are: a float32, Fortran-ordered
+    or read-only array (a Grid's, with -r) reaching it would compile it again (a minute
+    of waiting), so PSLG converts them. One compiled signature after all these paths."""
+    from delmesh.compat import triangle as compat
+    from delmesh.kernels import pipeline
+
+    face = compat.load(DATA, "face")
+    grid = delmesh.triangulate(face, "pq30")
+    rng = np.random.default_rng(3)
+    sources = [
+        (face, "pq33"), (face, "pcA"), (DATA / "face.poly", "pq"), (rng.random((30, 2)), "q"),
+        (grid, "rpq34a50"), (compat.load(DATA, "bbox.1"), "rq"),
+        ({"vertices": face["vertices"].astype(np.float32), "segments": face["segments"].astype(np.int64),
+          "vertex_markers": np.ones(len(face["vertices"]), np.int16)}, "p"),
+        ({"vertices": np.asfortranarray(face["vertices"]), "segments": face["segments"].T.copy().T,
+          "vertex_attributes": np.asfortranarray(rng.random((len(face["vertices"]), 2)))}, "pq"),
+    ]
+    for source, switches in sources:
+        assert delmesh.triangulate(source, switches).n_cells > 0
+    delmesh.triangulate(grid, "rq", unsuitable=lambda a, b, c, area: area > 5)
+    geometry = delmesh.Geometry()
+    geometry.add_polygon([(0, 0), (1, 0), (1, 1), (0, 1)])
+    delmesh.triangulate(geometry, "pq")
+    assert len(pipeline.mesh_pslg.signatures) == 1
+
+
+def test_refining_a_mesh_keeps_its_interface_segments_without_warnings():
+    """-r on a Grid: the bfaces are given segments; the mesh's edges are added as
+    scaffolding, except those that are bfaces already (interfaces inside the domain were
+    added twice and dropped with a SegmentWarning)."""
+    from delmesh.compat import triangle as compat
+
+    grid = delmesh.triangulate(compat.load(DATA, "face"), "pq30")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SegmentWarning)
+        refined = delmesh.triangulate(grid, "rpq34a50")
+    # every input bface is still a union of output bfaces: its endpoints stay, and the
+    # output bfaces on its line cover its length exactly
+    p, q = refined.points, grid.points
+    assert np.array_equal(p[: len(q)], q)
+    s, t = p[refined.bfaces[:, 0]], p[refined.bfaces[:, 1]]
+    for a, b in q[grid.bfaces]:
+        d = b - a
+        dd = d @ d
+
+        def along(x):  # (position along a-b in units of |d|^2, distance-like offset)
+            r = x - a
+            return r @ d, d[0] * r[:, 1] - d[1] * r[:, 0]
+
+        us, cs = along(s)
+        ut, ct = along(t)
+        on = ((np.abs(cs) < 1e-12 * dd) & (np.abs(ct) < 1e-12 * dd) & (np.minimum(us, ut) >= -1e-12 * dd)
+              & (np.maximum(us, ut) <= dd * (1 + 1e-12)))
+        assert np.linalg.norm(t[on] - s[on], axis=1).sum() == pytest.approx(np.sqrt(dd), rel=1e-9)

@@ -297,11 +297,13 @@ def read_mesh_input(source, options: Options) -> PSLG:
     same = same_attr & (area_col[t_idx] == area_col[o])
     releasable = ~on_boundary & same
     kept = ~releasable
-    if len(segments):  # boundary edges that are given segments already: keep one copy
+    if len(segments):  # edges that are given segments already (boundary, interfaces): only those
         n_pts = len(points)
         given = np.minimum(segments[:, 0], segments[:, 1]) * n_pts + np.maximum(segments[:, 0], segments[:, 1])
         key = np.minimum(ends[:, 0], ends[:, 1]) * n_pts + np.maximum(ends[:, 0], ends[:, 1])
-        kept &= ~np.isin(key, given)
+        repeated = np.isin(key, given)
+        kept &= ~repeated
+        releasable &= ~repeated  # (an interface segment inside: it stays, not released)
     all_segments = np.vstack([segments, ends[kept], ends[releasable]])
     # interior helper edges carry a sentinel marker so that they never become bfaces
     helper = np.where(on_boundary, 0, HELPER_MARKER)
@@ -417,6 +419,19 @@ def size_field(size, points: np.ndarray, samples: int = SIZE_GRID) -> tuple[np.n
 
 def _refinement(options: Options, size=None, points=None) -> Refinement | None:
     """The refinement goals the switches (and a size function) ask for, or None."""
+    if size is None:
+        return _refinement_of_switches(options)
+    return _build_refinement(options, size, points)
+
+
+@functools.lru_cache(maxsize=256)
+def _refinement_of_switches(options: Options) -> Refinement | None:
+    # (Options and Refinement are immutable: the goals of the same switches are shared,
+    # as their parsed Options are)
+    return _build_refinement(options, None, None)
+
+
+def _build_refinement(options: Options, size, points) -> Refinement | None:
     wanted = (
         options.min_angle is not None
         or options.max_area is not None

@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 import warnings
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -37,6 +38,9 @@ class PSLG:
     points (n, 2) float64; point_markers (n,) int64; point_attributes (n, na) float64;
     segments (k, 2) int64; segment_markers (k,) int64; holes (h, 2) float64;
     regions (r, 4) float64 rows [x, y, attribute, max_area] (max_area <= 0: none).
+    Every array C-contiguous with exactly these dtypes: the pipeline kernel takes them
+    as they are (another dtype, layout or a read-only array would compile it again;
+    __post_init__ converts what its producers did not).
     """
 
     points: np.ndarray
@@ -51,10 +55,26 @@ class PSLG:
     cell_seeds: np.ndarray | None = None
     released_segments: np.ndarray | None = None
 
+    def __post_init__(self) -> None:
+        for name, dtype in _PSLG_DTYPES:
+            value = getattr(self, name)
+            if value is None:
+                continue
+            flags = value.flags
+            if value.dtype != dtype or not flags.c_contiguous:
+                setattr(self, name, np.ascontiguousarray(value, dtype=dtype))
+            elif not flags.writeable:  # (read-only arrays, a Grid's, are another type to numba)
+                setattr(self, name, value.copy())
 
-@dataclass
-class MeshResult:
-    """Extracted mesh of a PSLG run (output numbering: input vertices first, new ones after)."""
+
+_PSLG_DTYPES = [("points", np.float64), ("point_markers", np.int64), ("point_attributes", np.float64),
+                ("segments", np.int64), ("segment_markers", np.int64), ("holes", np.float64),
+                ("regions", np.float64), ("cell_seeds", np.float64), ("released_segments", np.int64)]
+
+
+class MeshResult(NamedTuple):
+    """Extracted mesh of a PSLG run (output numbering: input vertices first, new ones after).
+    (A NamedTuple: built once per run, and cheaper to build than a dataclass.)"""
 
     points: np.ndarray  # (N, 2) float64
     triangles: np.ndarray  # (m, 3) int64
@@ -101,7 +121,7 @@ def _raise_for_carving(code: int, which: int, holes: np.ndarray, regions: np.nda
     raise RuntimeError(f"could not locate {kind} {i}; please report this input as a bug")
 
 
-@dataclass
+@dataclass(frozen=True)
 class Refinement:
     """What Delaunay refinement should achieve (see kernels/refine.py).
 
@@ -172,13 +192,12 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     r = refinement if refinement is not None else _NO_REFINEMENT
     seeds = pslg.cell_seeds if pslg.cell_seeds is not None else _NO_SEEDS
     released = pslg.released_segments if pslg.released_segments is not None else _NO_ROWS
-    # (exact dtypes and C layout: any other combination would compile the kernel again)
+    # (the PSLG's arrays have exact dtypes and C layout, see PSLG: any other combination
+    # would compile the kernel again)
     (info, demand, triangles, neighbors, out_region, bfaces, bface_markers, used, out_points, markers,
      attrs) = _run_with_progress(_pipeline.mesh_pslg, progress, (
-        pts, _c(pslg.segments, np.int64), _c(pslg.segment_markers, np.int64),
-        _c(pslg.point_markers, np.int64), _c(pslg.point_attributes, np.float64), _c(pslg.holes, np.float64),
-        _c(pslg.regions, np.float64), bool(convex_hull), bool(ignore_holes),
-        _c(seeds, np.float64), _c(released, np.int64), refinement is not None, float(r.min_angle), float(r.max_area), bool(r.region_areas),
+        pts, pslg.segments, pslg.segment_markers, pslg.point_markers, pslg.point_attributes, pslg.holes,
+        pslg.regions, bool(convex_hull), bool(ignore_holes), seeds, released, refinement is not None, float(r.min_angle), float(r.max_area), bool(r.region_areas),
         int(r.max_steiner), int(r.no_steiner), 1 if r.conforming else (2 if r.segment_splitting else 0),
         r.size_field if r.size_field is not None else _NO_FIELD,
         r.size_box if r.size_box is not None else _NO_BOX,
@@ -192,23 +211,10 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         helper = bface_markers == HELPER_MARKER
         bfaces, bface_markers = bfaces[~helper], bface_markers[~helper]
         markers[markers == HELPER_MARKER] = 0
-    return MeshResult(
-        points=out_points,
-        triangles=triangles,
-        neighbors=neighbors,
-        triangle_region=out_region,
-        bfaces=bfaces,
-        bface_markers=bface_markers,
-        point_markers=markers,
-        point_attributes=attrs,
-        n_duplicates=info[_pipeline.INFO_DUPLICATES],
-        used=used,
-        n_steiner=info[_pipeline.INFO_STEINER],
-        steiner_limit_reached=info[_pipeline.INFO_REFINE_STATUS] == _refine.STEINER_LIMIT,
-    )
+    return MeshResult(out_points, triangles, neighbors, out_region, bfaces, bface_markers, markers, attrs,
+                      info[_pipeline.INFO_DUPLICATES], used, info[_pipeline.INFO_STEINER],
+                      info[_pipeline.INFO_REFINE_STATUS] == _refine.STEINER_LIMIT)
 
-
-_c = np.ascontiguousarray
 
 # what mesh_pslg gets for an absent argument (shared: the kernel does not write them)
 _NO_REFINEMENT = Refinement()
