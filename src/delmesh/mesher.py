@@ -419,19 +419,6 @@ def size_field(size, points: np.ndarray, samples: int = SIZE_GRID) -> tuple[np.n
 
 def _refinement(options: Options, size=None, points=None) -> Refinement | None:
     """The refinement goals the switches (and a size function) ask for, or None."""
-    if size is None:
-        return _refinement_of_switches(options)
-    return _build_refinement(options, size, points)
-
-
-@functools.lru_cache(maxsize=256)
-def _refinement_of_switches(options: Options) -> Refinement | None:
-    # (Options and Refinement are immutable: the goals of the same switches are shared,
-    # as their parsed Options are)
-    return _build_refinement(options, None, None)
-
-
-def _build_refinement(options: Options, size, points) -> Refinement | None:
     wanted = (
         options.min_angle is not None
         or options.max_area is not None

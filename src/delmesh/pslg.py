@@ -121,13 +121,13 @@ def _raise_for_carving(code: int, which: int, holes: np.ndarray, regions: np.nda
     raise RuntimeError(f"could not locate {kind} {i}; please report this input as a bug")
 
 
-@dataclass(frozen=True)
-class Refinement:
+class Refinement(NamedTuple):
     """What Delaunay refinement should achieve (see kernels/refine.py).
 
     min_angle degrees (0: no angle bound); max_area (<= 0: none); region_areas: honour
     the regions' maximum areas; max_steiner (< 0: no limit); no_steiner 0/1/2 (-Y/-YY);
-    conforming (-D); segment_splitting (-s).
+    conforming (-D); segment_splitting (-s). (A NamedTuple: built on every run, and
+    cheaper to build than a frozen dataclass.)
     """
 
     min_angle: float = 0.0
