@@ -747,6 +747,12 @@ def _after_insertion(points, tri_vertex, twin, edge_mark, state, max_area_of, ve
     return n_enc
 
 
+# The refinement loop's copy, inlined into its one call site there (refine's call, on
+# resuming after the arrays grew, stays a call).
+# (with NUMBA_DISABLE_JIT the decorators return the plain function)
+_after_insertion_inlined = inlined_helper(getattr(_after_insertion, "py_func", _after_insertion))
+
+
 @inlined_helper
 def _push_encroached(enc, n_enc, meta, u, v):
     """Append subsegment (u, v) to the encroached list; on no room set meta[Q_OVERFLOW]."""
@@ -805,6 +811,7 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
         split_u = -1
         split_v = -1
         retry_bad = -1
+        inserted = -1  # the vertex this round inserts (its star is examined at the end)
         if n_enc > 0:
             n_enc -= 1
             split_u = enc[n_enc, 0]
@@ -865,62 +872,57 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                     n_points += 1
                     n_steiner += 1
                     n_tri += 2
-                    if not _star_fits(tri_vertex, twin, vertex_edge, p, entries, meta, enc, n_enc):
-                        _save_pending(counters, p, -1, -1, -1)
-                        status = NEED_ROOM
-                        break
-                    n_enc = _after_insertion(
-                        points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, vertex_segment,
-                        entries, meta, enc, n_enc, p, -1, -1, -1, sin2, max_area, use_local_area,
-                        check_segments, lens, size_field, size_box, seg_ends, cluster_corners, n_input)
-                    continue
+                    inserted = p
             else:
                 continue  # the point coincides with a vertex, or the walk failed: give up on t
-        if split_u < 0:
+        if inserted < 0 and split_u < 0:
             continue
-        # --- split the subsegment (split_u, split_v) if it still exists and is allowed
-        e = find_edge(tri_vertex, twin, vertex_edge, split_u, split_v)
-        if e < 0 or edge_mark[e] == 0:
-            continue
-        f = twin[e]
-        live_e = state[e // 3] == LIVE
-        live_f = state[f // 3] == LIVE
-        if retry_bad < 0:
-            # re-check: still encroached?
-            still = (live_e and _encroached_half(points, tri_vertex, twin, e, lens)) or (
-                live_f and _encroached_half(points, tri_vertex, twin, f, lens))
-            if not still:
+        if inserted < 0:
+            # --- split the subsegment (split_u, split_v) if it still exists and is allowed
+            e = find_edge(tri_vertex, twin, vertex_edge, split_u, split_v)
+            if e < 0 or edge_mark[e] == 0:
                 continue
-        on_boundary = not (live_e and live_f)
-        if no_steiner == 2 or (no_steiner == 1 and on_boundary):
-            continue
-        seg_id = edge_mark[e]
-        px, py = _segment_split_point(points, split_u, split_v, seg_ends[seg_id, 0], seg_ends[seg_id, 1],
-                                      corner_angle, n_input)
-        p = n_points
-        points[p, 0] = px
-        points[p, 1] = py
-        # the split point must lie strictly between the endpoints (rounding at tiny scales)
-        if not _strictly_between(points, split_u, split_v, p):
-            continue
-        n_points += 1
-        n_steiner += 1
-        vertex_segment[p] = seg_id
-        s = math.sqrt(((px - points[split_u, 0]) ** 2 + (py - points[split_u, 1]) ** 2) /
-                      max(((points[split_v, 0] - points[split_u, 0]) ** 2 + (points[split_v, 1] - points[split_u, 1]) ** 2), 1e-300))
-        for k in range(attrs.shape[1]):
-            attrs[p, k] = (1.0 - s) * attrs[split_u, k] + s * attrs[split_v, k]
-        n_stack = _split_point(tri_vertex, twin, edge_mark, state, region, max_area_of,
-                               vertex_edge, e, p, n_tri, stack)
-        n_tri += 2
-        legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge, False)
-        if not _star_fits(tri_vertex, twin, vertex_edge, p, entries, meta, enc, n_enc):
-            _save_pending(counters, p, split_u, split_v, retry_bad)
+            f = twin[e]
+            live_e = state[e // 3] == LIVE
+            live_f = state[f // 3] == LIVE
+            if retry_bad < 0:
+                # re-check: still encroached?
+                still = (live_e and _encroached_half(points, tri_vertex, twin, e, lens)) or (
+                    live_f and _encroached_half(points, tri_vertex, twin, f, lens))
+                if not still:
+                    continue
+            on_boundary = not (live_e and live_f)
+            if no_steiner == 2 or (no_steiner == 1 and on_boundary):
+                continue
+            seg_id = edge_mark[e]
+            px, py = _segment_split_point(points, split_u, split_v, seg_ends[seg_id, 0], seg_ends[seg_id, 1],
+                                          corner_angle, n_input)
+            p = n_points
+            points[p, 0] = px
+            points[p, 1] = py
+            # the split point must lie strictly between the endpoints (rounding at tiny scales)
+            if not _strictly_between(points, split_u, split_v, p):
+                continue
+            n_points += 1
+            n_steiner += 1
+            vertex_segment[p] = seg_id
+            s = math.sqrt(((px - points[split_u, 0]) ** 2 + (py - points[split_u, 1]) ** 2) /
+                          max(((points[split_v, 0] - points[split_u, 0]) ** 2 + (points[split_v, 1] - points[split_u, 1]) ** 2), 1e-300))
+            for k in range(attrs.shape[1]):
+                attrs[p, k] = (1.0 - s) * attrs[split_u, k] + s * attrs[split_v, k]
+            n_stack = _split_point(tri_vertex, twin, edge_mark, state, region, max_area_of,
+                                   vertex_edge, e, p, n_tri, stack)
+            n_tri += 2
+            legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge, False)
+            inserted = p
+        # queue what the new vertex changed (the one call site of the inlined copy)
+        if not _star_fits(tri_vertex, twin, vertex_edge, inserted, entries, meta, enc, n_enc):
+            _save_pending(counters, inserted, split_u, split_v, retry_bad)
             status = NEED_ROOM
             break
-        n_enc = _after_insertion(
+        n_enc = _after_insertion_inlined(
             points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, vertex_segment,
-            entries, meta, enc, n_enc, p, split_u, split_v, retry_bad, sin2, max_area, use_local_area,
+            entries, meta, enc, n_enc, inserted, split_u, split_v, retry_bad, sin2, max_area, use_local_area,
             check_segments, lens, size_field, size_box, seg_ends, cluster_corners, n_input)
     counters[C_POINTS] = n_points
     counters[C_TRI] = n_tri
