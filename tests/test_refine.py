@@ -1176,3 +1176,60 @@ def test_size_function_bounds_the_area(switches):
     assert np.median(cell_areas(grid)[right]) > 10 * np.median(cell_areas(grid)[left])
     if "q" in switches:
         assert_min_angle(grid, 30, 4, square["segments"], what="size function -pq30")
+
+
+def _carved(pslg_dict):
+    """(points, segments, tri_vertex, n_tri, state) of a carved CDT, from the stage kernels."""
+    from delmesh.kernels import carve, constrain
+
+    pts = np.ascontiguousarray(pslg_dict["vertices"], dtype=np.float64)
+    segs = np.ascontiguousarray(pslg_dict["segments"], dtype=np.int64)
+    (order, tv, tw, mk, n_tri, _, points_all, n_points, _, kept, _, _, _, status) = constrain.triangulate_pslg(
+        pts, 6, segs)
+    assert status == 0
+    holes = np.ascontiguousarray(pslg_dict.get("holes", np.zeros((0, 2))), dtype=np.float64)
+    state = carve.carve_domain(points_all[:n_points], tv, tw, mk, n_tri, holes, np.zeros((0, 4)), False, False)[0]
+    return points_all[:n_points], kept, tv, n_tri, state, len(pts)
+
+
+@pytest.mark.parametrize("case", ["face", "spikes"])
+@pytest.mark.parametrize("relevant_degrees", [20.0, 60.0, 100.0])
+def test_corner_angles_against_a_direct_computation(case, relevant_degrees):
+    """carve.corner_angles (pseudo-angles, widths only where narrow) against atan2 on
+    every wedge, with the wedges in the domain found from the live triangles' corners."""
+    from delmesh.compat import triangle as compat
+    from delmesh.kernels.carve import ALIVE, corner_angles
+
+    if case == "face":
+        d = compat.load(Path(__file__).parent / "data", "face")
+    else:  # a star with sharp spikes (acute interior corners, reflex ones between them)
+        k = 12
+        t = np.arange(2 * k) * np.pi / k
+        r = np.where(np.arange(2 * k) % 2 == 0, 1.0, 0.25)
+        d = {"vertices": np.column_stack([r * np.cos(t), r * np.sin(t)]),
+             "segments": np.column_stack([np.arange(2 * k), np.roll(np.arange(2 * k), -1)])}
+    points, segs, tv, n_tri, state, n = _carved(d)
+    relevant = math.radians(relevant_degrees)
+    got = corner_angles(points, segs, n, tv, n_tri, state, relevant)
+    for v in range(n):
+        ends = [b for a, b in segs.tolist() if a == v] + [a for a, b in segs.tolist() if b == v]
+        want = math.inf
+        if len(ends) >= 2:
+            dirs = sorted(math.atan2(points[w, 1] - points[v, 1], points[w, 0] - points[v, 0]) for w in ends)
+            for j, a in enumerate(dirs):
+                b = dirs[j + 1] if j + 1 < len(dirs) else dirs[0] + 2 * math.pi
+                mid = 0.5 * (a + b)
+                # the wedge is in the domain if a live triangle's corner at v contains its middle
+                inside = False
+                for t in range(n_tri):
+                    if state[t] != ALIVE or v not in tv[3 * t:3 * t + 3]:
+                        continue
+                    k = list(tv[3 * t:3 * t + 3]).index(v)
+                    p, q = tv[3 * t + (k + 1) % 3], tv[3 * t + (k + 2) % 3]
+                    ap = math.atan2(points[p, 1] - points[v, 1], points[p, 0] - points[v, 0])
+                    aq = math.atan2(points[q, 1] - points[v, 1], points[q, 0] - points[v, 0])
+                    span = (aq - ap) % (2 * math.pi)
+                    inside |= (mid - ap) % (2 * math.pi) < span
+                if inside and b - a < relevant:
+                    want = min(want, b - a)
+        assert got[v] == pytest.approx(want, abs=1e-12) if math.isfinite(want) else got[v] == math.inf, v

@@ -193,16 +193,27 @@ def locate_seeds(points, tri_vertex, twin, n_tri, xy):
     return out
 
 
+@helper
+def _pseudo_angle(dx, dy):
+    """A number in (-2, 2] that orders directions as atan2(dy, dx) does, without atan2."""
+    p = dy / (abs(dx) + abs(dy))
+    if dx < 0.0:
+        return 2.0 - p if dy >= 0.0 else -2.0 - p
+    return p
+
+
 @kernel
 def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
     """(n,) float64: for vertices below n, the smallest angle (radians) between two
     consecutive segments around the vertex, counting only the wedges that lie in the
     domain (an ALIVE triangle has its corner at the vertex inside the wedge); inf where
-    fewer than two segments meet or no such wedge is small. Callers only compare the
-    result with angles up to ``relevant`` (radians): at a vertex whose wedges are all at
-    least that wide, the smallest wedge is returned without asking which lie in the
-    domain (the answer to such a comparison is the same; the test per live corner cost
-    an atan2, and most vertices need none).
+    fewer than two segments meet or no such wedge is narrower than ``relevant``
+    (radians, at most pi: callers only compare the result with angles up to that).
+
+    Directions are sorted by a pseudo-angle, and a wedge's width is computed only where
+    it may be narrower than ``relevant``: most vertices need no trigonometry at all (an
+    atan2 per segment end and per live corner was half of refinement's setup on small
+    inputs).
 
     A wedge outside the domain (the exterior of a notch, a hole) is no small input
     angle: nothing is meshed inside it, and its two segments cannot encroach each other
@@ -220,50 +231,58 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
     for v in range(n):
         degree[v + 1] += degree[v]
     fill = degree[:-1].copy()
-    angles = np.empty(degree[n], dtype=np.float64)
+    key = np.empty(degree[n], dtype=np.float64)
+    other = np.empty(degree[n], dtype=np.int64)  # the segment's far end
     for i in range(segs.shape[0]):
         for k in range(2):
             v = segs[i, k]
             if v < n:
                 w = segs[i, 1 - k]
-                angles[fill[v]] = math.atan2(points[w, 1] - points[v, 1], points[w, 0] - points[v, 0])
+                key[fill[v]] = _pseudo_angle(points[w, 0] - points[v, 0], points[w, 1] - points[v, 1])
+                other[fill[v]] = w
                 fill[v] += 1
-    for v in range(n):
-        # insertion sort of each vertex's few directions (np.sort would allocate per vertex)
-        for i in range(degree[v] + 1, degree[v + 1]):
-            a = angles[i]
-            j = i - 1
-            while j >= degree[v] and angles[j] > a:
-                angles[j + 1] = angles[j]
-                j -= 1
-            angles[j + 1] = a
-    # vertices with no wedge narrower than ``relevant`` are settled at once
-    settled = np.zeros(n, dtype=np.bool_)
+    cos_relevant = math.cos(relevant)
+    narrow = np.zeros(degree[n], dtype=np.bool_)  # wedge j (from direction j on) may be narrow
+    unsettled = np.zeros(n, dtype=np.bool_)
     for v in range(n):
         lo = degree[v]
         hi = degree[v + 1]
+        # insertion sort of the vertex's few directions (np.sort would allocate per vertex)
+        for i in range(lo + 1, hi):
+            a = key[i]
+            b = other[i]
+            j = i - 1
+            while j >= lo and key[j] > a:
+                key[j + 1] = key[j]
+                other[j + 1] = other[j]
+                j -= 1
+            key[j + 1] = a
+            other[j + 1] = b
         if hi - lo < 2:
             continue
-        smallest = angles[lo] + 2.0 * math.pi - angles[hi - 1]
-        for j in range(lo, hi - 1):
-            smallest = min(smallest, angles[j + 1] - angles[j])
-        if smallest >= relevant:
-            out[v] = smallest
-            settled[v] = True
-    # wedge j of vertex v runs counter-clockwise from direction j to direction j + 1
-    # (the last one wraps around to the first): mark the wedges holding a live corner
+        for j in range(lo, hi):
+            # wedge j runs counter-clockwise from direction j to the next (the last wraps)
+            u = other[j]
+            w = other[j + 1] if j + 1 < hi else other[lo]
+            ux = points[u, 0] - points[v, 0]
+            uy = points[u, 1] - points[v, 1]
+            wx = points[w, 0] - points[v, 0]
+            wy = points[w, 1] - points[v, 1]
+            cross = ux * wy - uy * wx
+            if cross >= 0.0 and ux * wx + uy * wy >= cos_relevant * math.sqrt((ux * ux + uy * uy) * (wx * wx + wy * wy)):
+                narrow[j] = True  # (on rounding ties, narrow: the width is computed below)
+                unsettled[v] = True
+    # mark the narrow wedges holding a live corner (at unsettled vertices only)
     in_domain = np.zeros(degree[n], dtype=np.bool_)
     for t in range(n_tri):
         if state[t] != ALIVE:
             continue
         for k in range(3):
             x = tri_vertex[3 * t + k]
-            if x < 0 or x >= n or settled[x]:
+            if x < 0 or x >= n or not unsettled[x]:
                 continue
             lo = degree[x]
             hi = degree[x + 1]
-            if hi - lo < 2:
-                continue
             p = tri_vertex[3 * t + (k + 1) % 3]
             q = tri_vertex[3 * t + (k + 2) % 3]
             ux = points[p, 0] - points[x, 0]
@@ -275,25 +294,35 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
             if lu == 0.0 or lw == 0.0:
                 continue
             # the corner's bisector lies strictly inside the wedge holding the corner
-            theta = math.atan2(uy / lu + wy / lw, ux / lu + wx / lw)
+            bx = ux / lu + wx / lw
+            by = uy / lu + wy / lw
+            if bx == 0.0 and by == 0.0:
+                continue
+            theta = _pseudo_angle(bx, by)
             j = hi - 1  # before the first direction: the wrap-around wedge
             for i in range(lo, hi):
-                if angles[i] <= theta:
+                if key[i] <= theta:
                     j = i
                 else:
                     break
             in_domain[j] = True
     for v in range(n):
+        if not unsettled[v]:
+            continue
         lo = degree[v]
         hi = degree[v + 1]
-        if hi - lo < 2 or settled[v]:
-            continue
-        smallest = np.inf
         for j in range(lo, hi):
-            if in_domain[j]:
-                gap = (angles[j + 1] if j + 1 < hi else angles[lo] + 2.0 * math.pi) - angles[j]
-                smallest = min(smallest, gap)
-        out[v] = smallest
+            if not (narrow[j] and in_domain[j]):
+                continue
+            u = other[j]
+            w = other[j + 1] if j + 1 < hi else other[lo]
+            ux = points[u, 0] - points[v, 0]
+            uy = points[u, 1] - points[v, 1]
+            wx = points[w, 0] - points[v, 0]
+            wy = points[w, 1] - points[v, 1]
+            width = math.atan2(ux * wy - uy * wx, ux * wx + uy * wy)
+            if width < relevant:
+                out[v] = min(out[v], width)
     return out
 
 

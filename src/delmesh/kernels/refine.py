@@ -510,7 +510,7 @@ def refine_carved(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark,
     seg_ends[1:] = segments
     # (the angles are compared with SHELL_CORNER and with the bound itself)
     corner_angle = corner_angles(points, segments, n_input, tri_vertex, n_tri, carve_state,
-                                 max(SHELL_CORNER, math.radians(min_angle)))
+                                 min(math.pi, max(SHELL_CORNER, math.radians(min_angle))))
     field_min = -1.0
     if size_field.size:
         field_min = max(size_field.min(), 1e-300)
@@ -747,12 +747,6 @@ def _after_insertion(points, tri_vertex, twin, edge_mark, state, max_area_of, ve
     return n_enc
 
 
-# The refinement loop's copy, inlined into its one call site there (refine's call, on
-# resuming after the arrays grew, stays a call).
-# (with NUMBA_DISABLE_JIT the decorators return the plain function)
-_after_insertion_inlined = inlined_helper(getattr(_after_insertion, "py_func", _after_insertion))
-
-
 @inlined_helper
 def _push_encroached(enc, n_enc, meta, u, v):
     """Append subsegment (u, v) to the encroached list; on no room set meta[Q_OVERFLOW]."""
@@ -915,12 +909,13 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
             n_tri += 2
             legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge, False)
             inserted = p
-        # queue what the new vertex changed (the one call site of the inlined copy)
+        # queue what the new vertex changed (one call site: inlining a copy of
+        # _after_insertion here saved 3 us of 51 on face.poly, for 17 s more first-run compile)
         if not _star_fits(tri_vertex, twin, vertex_edge, inserted, entries, meta, enc, n_enc):
             _save_pending(counters, inserted, split_u, split_v, retry_bad)
             status = NEED_ROOM
             break
-        n_enc = _after_insertion_inlined(
+        n_enc = _after_insertion(
             points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, vertex_segment,
             entries, meta, enc, n_enc, inserted, split_u, split_v, retry_bad, sin2, max_area, use_local_area,
             check_segments, lens, size_field, size_box, seg_ends, cluster_corners, n_input)
