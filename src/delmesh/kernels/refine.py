@@ -387,6 +387,23 @@ def _encroached_link(points, tri_vertex, twin, edge_mark, vertex_edge, p, hits, 
     return n_hits
 
 
+@inlined_helper
+def _encroached_in_holder(points, tri_vertex, twin, edge_mark, in_triangle, e, px, py, lens):
+    """A subsegment of the triangle holding (px, py) (in_triangle: any half-edge e of it;
+    else the unconstrained edge e holding the point, and both its triangles) that the
+    point encroaches (see _encroaches), as a half-edge; -1 if none."""
+    for side in range(1 if in_triangle else 2):
+        t = (e if side == 0 else twin[e]) // 3
+        for h in range(3 * t, 3 * t + 3):
+            if edge_mark[h] == 0:
+                continue
+            u = tri_vertex[h]
+            v = tri_vertex[next_edge(h)]
+            if _encroaches(points[u, 0], points[u, 1], points[v, 0], points[v, 1], px, py, lens):
+                return h
+    return -1
+
+
 @helper
 def _undo_insertion(tri_vertex, twin, edge_mark, vertex_edge, stack, n_log, in_triangle, t, e, f, n_tri):
     """Take out the vertex just inserted: undo the n_log flips logged at the end of
@@ -817,6 +834,9 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
             # (only live triangles are queued, and live triangles stay live)
             px, py = steiner_point(points, a, b, c, off if has_quality else 0.0)
             code, e = _walk_to(points, tri_vertex, twin, edge_mark, t, px, py)
+            held = -1
+            if check_segments and (code == FOUND_IN or (code == FOUND_ON_EDGE and edge_mark[e] == 0)):
+                held = _encroached_in_holder(points, tri_vertex, twin, edge_mark, code == FOUND_IN, e, px, py, lens)
             if code == BLOCKED:
                 split_u = tri_vertex[e]
                 split_v = tri_vertex[next_edge(e)]
@@ -825,6 +845,13 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                 # the Steiner point falls on a subsegment: split that instead
                 split_u = tri_vertex[e]
                 split_v = tri_vertex[next_edge(e)]
+                retry_bad = t
+            elif held >= 0:
+                # the point encroaches a subsegment of the triangle(s) holding it: that edge
+                # is surely on its cavity's boundary, so the insertion below would only be
+                # undone; split the subsegment now
+                split_u = tri_vertex[held]
+                split_v = tri_vertex[next_edge(held)]
                 retry_bad = t
             elif code == FOUND_IN or code == FOUND_ON_EDGE:
                 # Insert the Steiner point; if it encroaches a subsegment on the boundary of
