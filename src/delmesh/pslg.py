@@ -56,20 +56,32 @@ class PSLG:
     released_segments: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        for name, dtype in _PSLG_DTYPES:
-            value = getattr(self, name)
-            if value is None:
-                continue
-            flags = value.flags
-            if value.dtype != dtype or not flags.c_contiguous:
-                setattr(self, name, np.ascontiguousarray(value, dtype=dtype))
-            elif not flags.writeable:  # (read-only arrays, a Grid's, are another type to numba)
-                setattr(self, name, value.copy())
+        self.points = _exact(self.points, _F64)
+        self.point_markers = _exact(self.point_markers, _I64)
+        self.point_attributes = _exact(self.point_attributes, _F64)
+        self.segments = _exact(self.segments, _I64)
+        self.segment_markers = _exact(self.segment_markers, _I64)
+        self.holes = _exact(self.holes, _F64)
+        self.regions = _exact(self.regions, _F64)
+        if self.cell_seeds is not None:
+            self.cell_seeds = _exact(self.cell_seeds, _F64)
+        if self.released_segments is not None:
+            self.released_segments = _exact(self.released_segments, _I64)
 
 
-_PSLG_DTYPES = [("points", np.float64), ("point_markers", np.int64), ("point_attributes", np.float64),
-                ("segments", np.int64), ("segment_markers", np.int64), ("holes", np.float64),
-                ("regions", np.float64), ("cell_seeds", np.float64), ("released_segments", np.int64)]
+_F64 = np.dtype(np.float64)
+_I64 = np.dtype(np.int64)
+
+
+def _exact(a: np.ndarray, dtype: np.dtype) -> np.ndarray:
+    """a as a writable C-contiguous array of dtype (a itself if it is one already)."""
+    if a.dtype is dtype:
+        flags = a.flags
+        if flags.c_contiguous and flags.writeable:
+            return a
+    out = np.ascontiguousarray(a, dtype=dtype)
+    # (read-only arrays, a Grid's, are another type to numba)
+    return out if out.flags.writeable else out.copy()
 
 
 class MeshResult(NamedTuple):
