@@ -10,13 +10,12 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import time
 from pathlib import Path
 
 import numpy as np
+from _pairs import alternate
 
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
-MAX_SMALL_REPEATS = 500
 
 
 def star_polygon(n: int, seed: int = 0) -> dict:
@@ -46,32 +45,8 @@ def main() -> None:
     triangle.triangulate(warm, "pQ")
     print(f"{'case':<26}{'delmesh s':>11}{'triangle s':>12}{'ratio':>8}{'triangles':>12}")
     for name, d in cases.items():
-        ours, theirs, ratios = [], [], []
-        # A small case (a pair of calls under 10 ms) gets an untimed pair first (caches,
-        # allocator), then enough alternating pairs to be timed for about 0.3 s: three
-        # calls of 0.1 ms each measured mostly the noise of this shared machine.
-        # A large case counts its first pair as the first run.
-        t0 = time.perf_counter()
-        out = compat.triangulate(d, "pQ")
-        t1 = time.perf_counter()
-        ref = triangle.triangulate(d, "pQ")
-        t2 = time.perf_counter()
-        repeats = args.repeats - 1
-        if t2 - t0 > 0.01:
-            ours.append(t1 - t0)
-            theirs.append(t2 - t1)
-            ratios.append((t1 - t0) / (t2 - t1))
-        else:
-            repeats = max(args.repeats, min(MAX_SMALL_REPEATS, int(0.3 / (t2 - t0))))
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            out = compat.triangulate(d, "pQ")
-            t1 = time.perf_counter()
-            ref = triangle.triangulate(d, "pQ")
-            t2 = time.perf_counter()
-            ours.append(t1 - t0)
-            theirs.append(t2 - t1)
-            ratios.append((t1 - t0) / (t2 - t1))
+        ours, theirs, ratios, out, ref = alternate(lambda: compat.triangulate(d, "pQ"),
+                                                   lambda: triangle.triangulate(d, "pQ"), args.repeats)
         assert len(out["triangles"]) == len(ref["triangles"])
         print(f"{name:<26}{statistics.median(ours):>11.6f}{statistics.median(theirs):>12.6f}"
               f"{statistics.median(ratios):>7.2f}x{len(out['triangles']):>12}")

@@ -202,6 +202,16 @@ def _pseudo_angle(dx, dy):
     return p
 
 
+@helper
+def _wedge_sides(points, other, v, j, lo, hi):
+    """The vectors from vertex v along the two segments bounding its wedge j, which runs
+    counter-clockwise from direction j to the next (the last wraps around to lo)."""
+    u = other[j]
+    w = other[j + 1] if j + 1 < hi else other[lo]
+    return (points[u, 0] - points[v, 0], points[u, 1] - points[v, 1],
+            points[w, 0] - points[v, 0], points[w, 1] - points[v, 1])
+
+
 @kernel
 def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
     """(n,) float64: for vertices below n, the smallest angle (radians) between two
@@ -261,13 +271,7 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
         if hi - lo < 2:
             continue
         for j in range(lo, hi):
-            # wedge j runs counter-clockwise from direction j to the next (the last wraps)
-            u = other[j]
-            w = other[j + 1] if j + 1 < hi else other[lo]
-            ux = points[u, 0] - points[v, 0]
-            uy = points[u, 1] - points[v, 1]
-            wx = points[w, 0] - points[v, 0]
-            wy = points[w, 1] - points[v, 1]
+            ux, uy, wx, wy = _wedge_sides(points, other, v, j, lo, hi)
             cross = ux * wy - uy * wx
             if cross >= 0.0 and ux * wx + uy * wy >= cos_relevant * math.sqrt((ux * ux + uy * uy) * (wx * wx + wy * wy)):
                 narrow[j] = True  # (on rounding ties, narrow: the width is computed below)
@@ -314,12 +318,7 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
         for j in range(lo, hi):
             if not (narrow[j] and in_domain[j]):
                 continue
-            u = other[j]
-            w = other[j + 1] if j + 1 < hi else other[lo]
-            ux = points[u, 0] - points[v, 0]
-            uy = points[u, 1] - points[v, 1]
-            wx = points[w, 0] - points[v, 0]
-            wy = points[w, 1] - points[v, 1]
+            ux, uy, wx, wy = _wedge_sides(points, other, v, j, lo, hi)
             width = math.atan2(ux * wy - uy * wx, ux * wx + uy * wy)
             if width < relevant:
                 out[v] = min(out[v], width)
