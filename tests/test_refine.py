@@ -1233,3 +1233,27 @@ def test_corner_angles_against_a_direct_computation(case, relevant_degrees):
                 if inside and b - a < relevant:
                     want = min(want, b - a)
         assert got[v] == pytest.approx(want, abs=1e-12) if math.isfinite(want) else got[v] == math.inf, v
+
+
+def test_progress_reports_and_ctrl_c_stops_a_long_refinement():
+    """With a progress callback the pipeline kernel runs in a worker thread: the callback
+    sees the Steiner count grow every half second, and a KeyboardInterrupt raised in it
+    (Ctrl-C) reaches the caller, without a mesh (the kernel is asked to stop)."""
+    from delmesh import mesher
+
+    seen = []
+
+    def progress(steiner, seconds):
+        seen.append((steiner, seconds))
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    square = {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]], "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
+    mesher.PROGRESS["callback"] = progress
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            delmesh.triangulate(square, "pq30a0.0000001")  # ~10M triangles, ~3 s if not stopped
+    finally:
+        mesher.PROGRESS.pop("callback", None)
+    # (the first report may come during the setup, before any Steiner point)
+    assert len(seen) == 2 and 0 <= seen[0][0] < seen[1][0] and seen[0][1] < seen[1][1]
