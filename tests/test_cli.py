@@ -588,43 +588,6 @@ def test_bad_switch(tmp_path, capsys, switch):
     assert listing(tmp_path) == {"spiral.node"}
 
 
-# Switches that were not implemented in the point-set version; a test is skipped once
-# its stage exists (then it belongs to that stage's tests).
-NOT_YET = ["-q30", "-q", "-a0.1", "-a", "-r", "-u", "-D", "-Y", "-S5", "-o2", "-g", "-eq"]
-
-
-def _implemented(switch: str) -> bool:
-    import delmesh
-    from delmesh.mesher import check_supported
-    from delmesh.options import Options
-
-    try:
-        check_supported(Options.from_switches(switch))
-    except delmesh.NotYetImplementedError:
-        return False
-    return True
-
-
-@pytest.mark.parametrize("switch", NOT_YET)
-def test_not_yet_implemented_switch(tmp_path, capsys, switch):
-    if _implemented(switch):
-        pytest.skip(f"{switch} is implemented now")
-    copy_input(tmp_path, "spiral")
-    status, out, err = run(tmp_path, switch, "spiral", capsys=capsys)
-    assert status == 1
-    assert "not implemented" in err
-    assert len(err.strip().splitlines()) == 1
-    assert listing(tmp_path) == {"spiral.node"}
-
-
-def test_not_implemented_comes_first(tmp_path, capsys):
-    """A not-yet switch is reported even when the input would also be rejected."""
-    if _implemented("-q"):
-        pytest.skip("-q is implemented now")
-    status, _, err = run(tmp_path, "-qI", "missing.node", capsys=capsys)
-    assert status == 1 and "not implemented" in err
-
-
 @pytest.mark.parametrize("name", ["missing.node", "missing"])
 def test_missing_file(tmp_path, capsys, name):
     status, _, err = run(tmp_path, name, capsys=capsys)

@@ -169,18 +169,14 @@ def assert_same_output(ours: dict, theirs: dict, exact_triangles: bool = True):
 
 def test_docstring_triangulate():
     v = [[0, 0], [0, 1], [1, 1], [1, 0]]
-    # The example itself uses an area bound, not implemented in the point-set version.
-    try:
-        refined = compat.triangulate({"vertices": v}, "a0.2")
-    except delmesh.NotYetImplementedError as exc:
-        assert "not implemented" in str(exc)
-    else:  # once -a exists: the same keys, and no triangle larger than 0.2
-        theirs = pypi.triangulate({"vertices": v}, "a0.2")
-        assert set(refined) == set(theirs)
-        p, t = refined["vertices"], refined["triangles"]
-        e1, e2 = p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]]
-        area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
-        assert area.max() <= 0.2 and np.isclose(area.sum(), 1.0)
+    # The example itself uses an area bound: the same keys, and no triangle larger than 0.2
+    refined = compat.triangulate({"vertices": v}, "a0.2")
+    theirs = pypi.triangulate({"vertices": v}, "a0.2")
+    assert set(refined) == set(theirs)
+    p, t = refined["vertices"], refined["triangles"]
+    e1, e2 = p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]]
+    area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    assert area.max() <= 0.2 and np.isclose(area.sum(), 1.0)
     # Its input without the area bound: a square, whose four corners are cocircular,
     # so either diagonal is right. Keys, dtypes, shapes, vertices and markers agree.
     ours, theirs = compat.triangulate({"vertices": v}), pypi.triangulate({"vertices": v})
@@ -550,14 +546,6 @@ def test_bad_switches():
         compat.triangulate(pts, "x")
     with pytest.raises(delmesh.OptionsError):
         compat.triangulate(pts, "o3")
-    from delmesh.mesher import check_supported
-
-    for switches in ("q30", "a0.1", "r", "u", "D", "Y", "S5", "o2", "g"):
-        try:
-            check_supported(delmesh.Options.from_switches(switches))
-        except delmesh.NotYetImplementedError:
-            with pytest.raises(delmesh.NotYetImplementedError, match="not implemented"):
-                compat.triangulate(pts, switches)
 
 
 # ---------------------------------------------------------------------------

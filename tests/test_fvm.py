@@ -88,18 +88,6 @@ def errors(grid: Grid, u: np.ndarray, exact: np.ndarray) -> tuple[float, float]:
     return float(np.sqrt(np.sum(vol * d * d))), float(np.abs(d).max())
 
 
-def has_pqD() -> bool:
-    square = dict(vertices=[[0, 0], [1, 0], [1, 1], [0, 1]], segments=[[0, 1], [1, 2], [2, 3], [3, 0]])
-    try:
-        delmesh.triangulate(square, "pqD")
-    except delmesh.NotYetImplementedError:
-        return False
-    return True
-
-
-needs_pqD = pytest.mark.skipif(not has_pqD(), reason="needs -pqD meshing (issue 4)")
-
-
 # ------------------------------------------------------------------- geometry factors
 @pytest.mark.parametrize("make, area", [
     (lambda: unit_square(7), 1.0),
@@ -701,7 +689,6 @@ def refined_lshape_orders(bc):
     return fit_order(hs, e2), fit_order(hs, emax)
 
 
-@needs_pqD
 def test_mixed_bc_second_order_on_refined_lshape_meshes():
     m = Manufactured
     # Dirichlet south, north and on the inner horizontal side, Neumann east and on the
@@ -713,7 +700,6 @@ def test_mixed_bc_second_order_on_refined_lshape_meshes():
     assert omax == pytest.approx(2.0, abs=0.2)
 
 
-@needs_pqD
 def test_flux_sides_meeting_at_corners_on_refined_lshape_meshes():
     # Known weaker spot (docs/fvm.md): at a corner between two flux (Neumann/Robin) sides
     # the max-norm error on these irregular meshes sits at the corner node and its fitted
@@ -724,7 +710,6 @@ def test_flux_sides_meeting_at_corners_on_refined_lshape_meshes():
     assert omax > 1.6
 
 
-@needs_pqD
 def test_maximum_principle_on_pqD_mesh_with_hole():
     geo = dict(vertices=[[0, 0], [1, 0], [1, 1], [0, 1], [0.4, 0.4], [0.6, 0.4], [0.6, 0.6], [0.4, 0.6]],
                segments=[[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7], [7, 4]],

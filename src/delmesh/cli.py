@@ -236,7 +236,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         from .io import triangle_files as tf
 
         started = time.perf_counter()
-        mesher.check_supported(options)  # "not implemented" comes before any other complaint
         given = _Input(source, options)
         stem = tf.output_stem(given.path, not options.no_iteration_numbers)
         check_outputs(given, planned_outputs(stem, options, given))

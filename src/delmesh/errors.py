@@ -33,4 +33,5 @@ class OptionsError(DelmeshError, ValueError):
 
 
 class NotYetImplementedError(DelmeshError, NotImplementedError):
-    """A Triangle switch that delmesh accepts but does not implement yet."""
+    """A Triangle switch that delmesh accepts but does not implement yet. (Every switch is
+    implemented at present, so nothing raises it; kept for code that catches it.)"""

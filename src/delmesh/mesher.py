@@ -1,9 +1,10 @@
 """The pipeline: input + Options -> stages -> Grid. The one place that sequences stages.
 
-Stages so far: read and validate the input, Delaunay triangulation of the points
-(duplicates merged), boundary markers, optional jettison of unused vertices. The PSLG
-stages (segment recovery, carving, refinement) plug in here in later versions; until
-they exist their switches raise NotYetImplementedError instead of being ignored.
+Stages: read and validate the input (a point set, a PSLG, or a mesh for -r); for a
+point set without goals, Delaunay triangulation (duplicates merged) and boundary
+markers; otherwise the PSLG pipeline (segment recovery, carving, regions, refinement;
+pslg.py, one kernel call); -u rounds of refinement; the Grid, with unused vertices
+jettisoned (-j) and regional attributes (-A).
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InvalidInputError, NotYetImplementedError, OptionsError
+from .errors import InvalidInputError, OptionsError
 from .grid import Grid
 from .options import Options
 from .pslg import HELPER_MARKER, PSLG, Refinement, constrained_delaunay
@@ -39,24 +40,13 @@ class Report:
         return out
 
 
-# Switches whose stage does not exist yet, with the reason shown to the user. (-i -F -l
-# choose Triangle's algorithm for the same Delaunay triangulation and -X turns off exact
-# arithmetic: delmesh has one algorithm and is always exact, so they are accepted.)
-_NOT_YET: dict[str, str] = {}  # none at present
-
-
-_DEFAULTS = Options()
+# (-i -F -l choose Triangle's algorithm for the same Delaunay triangulation and -X turns
+# off exact arithmetic: delmesh has one algorithm and is always exact, so they are
+# accepted and change nothing.)
 
 
 class RefinementWarning(UserWarning):
     """Refinement stopped before meeting its goals (Steiner limit)."""
-
-
-def check_supported(options: Options) -> None:
-    """Raise NotYetImplementedError for switches whose stage is not implemented yet."""
-    for name, what in _NOT_YET.items():
-        if getattr(options, name) != getattr(_DEFAULTS, name):
-            raise NotYetImplementedError(f"{what} is not implemented yet in this version of delmesh")
 
 
 @functools.lru_cache(maxsize=256)
@@ -93,12 +83,14 @@ def read_input(source) -> PSLG:
             raise InvalidInputError("input dict needs a 'vertices' entry")
         pts = validate_points(source["vertices"], "vertices")
         n = len(pts)
-        attrs = _column_block(source.get("vertex_attributes"), n, "vertex_attributes", np.float64)
+        attrs = source.get("vertex_attributes")
+        attrs = np.zeros((n, 0)) if attrs is None else _column_block(attrs, n, "vertex_attributes", np.float64)
         markers = _marker_column(source.get("vertex_markers"), n, "vertex_markers")
         segments = _index_block(source.get("segments"), "segments", 2)
         seg_markers = _marker_column(source.get("segment_markers"), len(segments), "segment_markers")
         holes = _float_rows(source.get("holes"), "holes", 2)
-        regions = _float_rows(source.get("regions"), "regions", 4)
+        regions = source.get("regions")
+        regions = _NO_REGIONS if regions is None else _float_rows(regions, "regions", 4)
         return PSLG(pts, markers, attrs, segments, seg_markers, holes, regions)
     # (the dict is the common case: tested first, before the imports the others need)
     from .io import triangle_files as tf
@@ -135,6 +127,9 @@ def read_input(source) -> PSLG:
         )
     pts = validate_points(source)
     return _points_only(pts, np.zeros((len(pts), 0)), np.zeros(len(pts), np.int64))
+
+
+_NO_REGIONS = np.zeros((0, 4))  # (shared: nothing writes a PSLG's regions)
 
 
 def _points_only(points, attributes, markers) -> PSLG:
@@ -324,7 +319,6 @@ def run(source, options: Options, *, size=None, unsuitable=None) -> tuple[Grid, 
     arrays ((m, 2), (m, 2), (m, 2), (m,)) returning a bool array: flagged triangles are
     refined (their area bound halved, round after round) until none is flagged.
     """
-    check_supported(options)
     report = Report()
     t0 = time.perf_counter()
     if options.refine:

@@ -57,7 +57,8 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
             out["vertex_markers"] = _col32(point_markers)
     # (the Grid's arrays are C-contiguous int64: astype makes the int32 copies PyPI
     # triangle returns, writable, in one step)
-    regions = _rows(tri.get("regions"))
+    regions = tri.get("regions")
+    regions = _rows(regions) if regions is not None else _NO_ROWS
     if not options.no_ele_output:
         out["triangles"] = cells.astype(np.int32)
         # Triangle adds the regional attribute (-A) only to a PSLG with regions.
@@ -67,11 +68,12 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
         out["neighbors"] = grid.neighbors.astype(np.int32)
     if (options.convex_hull or options.pslg) and not options.no_poly_output:
         # Triangle lists hull segments with the domain on their right.
-        out["segments"] = _i32(grid.bfaces[:, ::-1])
+        out["segments"] = grid.bfaces[:, ::-1].astype(np.int32)  # (a C-contiguous copy)
         if not options.no_boundary_markers:
             out["segment_markers"] = _col32(grid.bface_regions)
         if options.pslg:
-            holes = _rows(tri.get("holes"))
+            holes = tri.get("holes")
+            holes = _rows(holes) if holes is not None else _NO_ROWS
             if len(holes):
                 out["holes"] = holes
             if len(regions):
