@@ -318,3 +318,20 @@ def test_refining_a_mesh_keeps_its_interface_segments_without_warnings():
         on = ((np.abs(cs) < 1e-12 * dd) & (np.abs(ct) < 1e-12 * dd) & (np.minimum(us, ut) >= -1e-12 * dd)
               & (np.maximum(us, ut) <= dd * (1 + 1e-12)))
         assert np.linalg.norm(t[on] - s[on], axis=1).sum() == pytest.approx(np.sqrt(dd), rel=1e-9)
+
+
+@pytest.mark.parametrize("k", [0, 1, 5, 64, 65, 400])
+def test_unique_segments_kernel_against_a_direct_rule(k):
+    """Keep a segment unless it has zero length or an earlier one joins the same two
+    vertices (in either direction); both sort branches (insertion sort, argsort)."""
+    from delmesh.kernels.constrain import unique_segments
+
+    rng = np.random.default_rng(k)
+    segs = rng.integers(0, max(3, k // 4), (k, 2)).astype(np.int64)
+    keep, zero = unique_segments(segs)
+    seen = set()
+    for i, (a, b) in enumerate(segs.tolist()):
+        assert zero[i] == (a == b)
+        key = (min(a, b), max(a, b))
+        assert keep[i] == (a != b and key not in seen), i
+        seen.add(key)

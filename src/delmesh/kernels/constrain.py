@@ -25,6 +25,7 @@ import numpy as np
 
 from ._config import helper, kernel
 from .delaunay import legalize, triangulate_in_hilbert_order
+from .sort import SMALL_SORT
 from .predicates import incircle, orient2d
 from .trimesh import (
     ensure_capacity,
@@ -69,13 +70,30 @@ def unique_segments(segments):
     zero = np.zeros(k, dtype=np.bool_)
     lo = np.empty(k, dtype=np.int64)
     hi = np.empty(k, dtype=np.int64)
+    top = 0
     for i in range(k):
         a = segments[i, 0]
         b = segments[i, 1]
         lo[i] = min(a, b)
         hi[i] = max(a, b)
+        top = max(top, hi[i])
         zero[i] = a == b
-    order = np.argsort(lo * (hi.max() + 1) + hi) if k else np.empty(0, dtype=np.int64)
+    if k <= SMALL_SORT:
+        # a few dozen segments: insertion sort by (lo, hi), without the temporaries of
+        # the key expression and argsort (11 allocations in all before, on every run)
+        order = np.arange(k)
+        for i in range(1, k):
+            s = order[i]
+            j = i - 1
+            while j >= 0 and (lo[order[j]] > lo[s] or (lo[order[j]] == lo[s] and hi[order[j]] > hi[s])):
+                order[j + 1] = order[j]
+                j -= 1
+            order[j + 1] = s
+    else:
+        key = np.empty(k, dtype=np.int64)
+        for i in range(k):
+            key[i] = lo[i] * (top + 1) + hi[i]
+        order = np.argsort(key)
     i = 0
     while i < k:
         # a run of equal keys: keep its smallest index (the first in input order)
@@ -316,7 +334,11 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             pending[n_pending, 1] = b
             pending[n_pending, 2] = seg_id
             n_pending += 1
-        # --- 2. flip the crossings away (Sloan); queue as a ring buffer of vertex pairs
+        # --- 2. flip the crossings away (Sloan); the crossings are the ring buffer of
+        # vertex pairs, which needs one free slot
+        if n_cross + 1 > crossing_u.shape[0]:
+            crossing_u = _grow_int(crossing_u, n_cross, 0)
+            crossing_v = _grow_int(crossing_v, n_cross, 0)
         status, n_created, created_u, created_v = _remove_crossings(
             points, tri_vertex, twin, edge_mark, vertex_edge, a, stop_vertex,
             crossing_u, crossing_v, n_cross, created_u, created_v,
@@ -328,7 +350,8 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             return points, n_points, tri_vertex, twin, edge_mark, n_tri, new_vertex_segments[:n_new], FAILED_TOPOLOGY
         _mark_edge(twin, edge_mark, e, seg_id)
         # --- 3. restore the Delaunay property around the new edges
-        status = _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge, created_u, created_v, n_created)
+        status, created_u, created_v = _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge,
+                                                         created_u, created_v, n_created)
         if status != OK:
             return points, n_points, tri_vertex, twin, edge_mark, n_tri, new_vertex_segments[:n_new], status
     return points, n_points, tri_vertex, twin, edge_mark, n_tri, new_vertex_segments[:n_new], OK
@@ -358,15 +381,14 @@ def _remove_crossings(points, tri_vertex, twin, edge_mark, vertex_edge, a, b,
                       crossing_u, crossing_v, n_cross, created_u, created_v):
     """Flip edges crossing segment (a, b) until none is left (Sloan's loop).
 
-    Returns (status, n_created, created_u, created_v): the edges created by the flips
-    that do not cross the segment, for the Delaunay restoration.
+    The n_cross crossed edges in crossing_u/crossing_v (room for n_cross + 1) serve as
+    the ring buffer of the loop, which overwrites them. Returns (status, n_created,
+    created_u, created_v): the edges created by the flips that do not cross the
+    segment, for the Delaunay restoration.
     """
-    size = n_cross + 1
-    ring_u = np.empty(size, dtype=np.int64)
-    ring_v = np.empty(size, dtype=np.int64)
-    for i in range(n_cross):
-        ring_u[i] = crossing_u[i]
-        ring_v[i] = crossing_v[i]
+    size = n_cross + 1  # the ring never holds more than n_cross entries
+    ring_u = crossing_u
+    ring_v = crossing_v
     head = 0
     count = n_cross
     n_created = 0
@@ -414,13 +436,12 @@ def _remove_crossings(points, tri_vertex, twin, edge_mark, vertex_edge, a, b,
 
 @kernel
 def _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge, queue_u, queue_v, n_queue):
-    """Lawson flips from the given edges (vertex pairs) until all unconstrained edges
-    are locally Delaunay. Modifies queue_u/queue_v as a stack (grows a private copy)."""
-    su = np.empty(max(4 * n_queue + 16, 64), dtype=np.int64)
-    sv = np.empty(su.shape[0], dtype=np.int64)
+    """Lawson flips from the n_queue given edges (vertex pairs) until all unconstrained
+    edges are locally Delaunay. queue_u/queue_v serve as the stack (grown when needed:
+    the caller's scratch buffers). Returns (status, queue_u, queue_v)."""
+    su = queue_u
+    sv = queue_v
     n = n_queue
-    su[:n] = queue_u[:n]
-    sv[:n] = queue_v[:n]
     while n > 0:
         n -= 1
         u = su[n]
@@ -451,7 +472,7 @@ def _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge, queue_u,
             su[n + 3] = p
             sv[n + 3] = u
             n += 4
-    return OK
+    return OK, su, sv
 
 
 @kernel
