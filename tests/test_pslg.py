@@ -335,3 +335,12 @@ def test_unique_segments_kernel_against_a_direct_rule(k):
         key = (min(a, b), max(a, b))
         assert keep[i] == (a != b and key not in seen), i
         seen.add(key)
+
+
+def test_dropped_segments_are_reported_even_when_carving_then_fails():
+    """A zero-length segment is dropped (SegmentWarning) before carving finds the
+    boundary open; the warning still comes, ahead of the error it may explain."""
+    d = {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]], "segments": [[0, 1], [1, 2], [2, 3], [3, 3]]}
+    with pytest.warns(SegmentWarning, match="zero-length"):
+        with pytest.raises(InvalidInputError, match="no triangle is left"):
+            delmesh.triangulate(d, "p")

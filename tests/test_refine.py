@@ -1192,7 +1192,7 @@ def _carved(pslg_dict):
     return points_all[:n_points], kept, tv, n_tri, state, len(pts)
 
 
-@pytest.mark.parametrize("case", ["face", "spikes"])
+@pytest.mark.parametrize("case", ["face", "spikes", "spikes_1e100", "overlapping"])
 @pytest.mark.parametrize("relevant_degrees", [20.0, 60.0, 100.0])
 def test_corner_angles_against_a_direct_computation(case, relevant_degrees):
     """carve.corner_angles (pseudo-angles, widths only where narrow) against atan2 on
@@ -1202,10 +1202,13 @@ def test_corner_angles_against_a_direct_computation(case, relevant_degrees):
 
     if case == "face":
         d = compat.load(Path(__file__).parent / "data", "face")
+    elif case == "overlapping":  # two collinear segments from one vertex, the same direction
+        d = {"vertices": [[0, 0], [4, 0], [4, 4], [0, 4], [1, 2], [2.5, 2], [3.75, 2]],
+             "segments": [[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [4, 6]]}
     else:  # a star with sharp spikes (acute interior corners, reflex ones between them)
         k = 12
         t = np.arange(2 * k) * np.pi / k
-        r = np.where(np.arange(2 * k) % 2 == 0, 1.0, 0.25)
+        r = np.where(np.arange(2 * k) % 2 == 0, 1.0, 0.25) * (1e100 if case == "spikes_1e100" else 1.0)
         d = {"vertices": np.column_stack([r * np.cos(t), r * np.sin(t)]),
              "segments": np.column_stack([np.arange(2 * k), np.roll(np.arange(2 * k), -1)])}
     points, segs, tv, n_tri, state, n = _carved(d)
@@ -1230,9 +1233,11 @@ def test_corner_angles_against_a_direct_computation(case, relevant_degrees):
                     aq = math.atan2(points[q, 1] - points[v, 1], points[q, 0] - points[v, 0])
                     span = (aq - ap) % (2 * math.pi)
                     inside |= (mid - ap) % (2 * math.pi) < span
-                if inside and b - a < relevant:
+                if inside and 0.0 < b - a < relevant:  # (a wedge of width 0 holds no corner)
                     want = min(want, b - a)
         assert got[v] == pytest.approx(want, abs=1e-12) if math.isfinite(want) else got[v] == math.inf, v
+    if case == "spikes_1e100" and relevant_degrees > 30.0:
+        assert np.isfinite(got).sum() == 12  # the acute spikes, at any scale
 
 
 def test_progress_reports_and_ctrl_c_stops_a_long_refinement():

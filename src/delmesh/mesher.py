@@ -171,8 +171,12 @@ def _float_rows(value, name: str, width: int) -> np.ndarray:
         arr = np.column_stack([arr, -np.ones(len(arr))])
     if arr.ndim != 2 or arr.shape[1] != width:
         raise InvalidInputError(f"{name}: expected shape (r, {width}), got {arr.shape}")
-    # (finite coordinates: checked by the pipeline kernel, which reads them anyway)
-    return np.ascontiguousarray(arr)
+    arr = np.ascontiguousarray(arr)
+    # (also checked by the pipeline kernel, for the other producers of a PSLG; here for
+    # point sets too, which ignore holes and regions: bad input all the same)
+    if not all_finite(arr, 2):
+        raise InvalidInputError(f"{name}: non-finite coordinates")
+    return arr
 
 
 def _marker_column(value, n: int, name: str) -> np.ndarray:

@@ -154,9 +154,10 @@ class Refinement(NamedTuple):
 
 
 def _run_with_progress(kernel, progress, args):
-    """Run the refinement kernel; with a progress callback, in a worker thread (the kernel
-    releases the GIL) while this thread reports the Steiner count every half second and
-    turns Ctrl-C into a request the kernel honours. Returns the kernel's result."""
+    """Run the pipeline kernel (it takes a flags array last); with a progress callback,
+    in a worker thread (the kernel releases the GIL) while this thread reports the
+    Steiner count every half second and turns Ctrl-C into a request the kernel honours
+    (during refinement). Returns the kernel's result."""
     flags = np.zeros(2, dtype=np.int64)
     if progress is None:
         return kernel(*args, flags)
@@ -171,7 +172,7 @@ def _run_with_progress(kernel, progress, args):
         except BaseException as exc:  # re-raised in the calling thread
             errors.append(exc)
 
-    worker = threading.Thread(target=work, name="delmesh-refine", daemon=True)
+    worker = threading.Thread(target=work, name="delmesh-mesh", daemon=True)
     started = time.perf_counter()
     worker.start()
     try:
@@ -194,7 +195,8 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
 
     convex_hull (-c): keep every triangle of the convex hull (no exterior removal);
     ignore_holes (-O): do not eat holes; progress: None or a callable
-    progress(steiner_points, seconds) called every half second during refinement.
+    progress(steiner_points, seconds) called every half second while the kernel runs
+    (then in a worker thread, refinement or not).
     Raises DegenerateInputError / InvalidInputError (KeyboardInterrupt if interrupted).
     """
     pts = pslg.points
@@ -215,10 +217,13 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         r.size_box if r.size_box is not None else _NO_BOX,
     ))
     info = info.tolist()  # (Python ints: cheaper to read one by one)
-    if info[_pipeline.INFO_STAGE] != _pipeline.FINISHED:
-        _raise_for_stage(info, demand, pslg)
-    if info[_pipeline.INFO_ZERO_SEGMENTS] or info[_pipeline.INFO_REPEATED_SEGMENTS]:
+    stage = info[_pipeline.INFO_STAGE]
+    # the segments dropped are known once segment recovery ran: say so even if a later
+    # stage fails (the warning may explain the failure)
+    if stage in _AFTER_RECOVERY and (info[_pipeline.INFO_ZERO_SEGMENTS] or info[_pipeline.INFO_REPEATED_SEGMENTS]):
         _warn_dropped_segments(info[_pipeline.INFO_ZERO_SEGMENTS:_pipeline.INFO_FIRST_REPEATED + 1])
+    if stage != _pipeline.FINISHED:
+        _raise_for_stage(info, demand, pslg)
     if released is not _NO_ROWS:  # -r: the input mesh's interior edges were only scaffolding
         helper = bface_markers == HELPER_MARKER
         bfaces, bface_markers = bfaces[~helper], bface_markers[~helper]
@@ -227,6 +232,8 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
                       info[_pipeline.INFO_DUPLICATES], used, info[_pipeline.INFO_STEINER],
                       info[_pipeline.INFO_REFINE_STATUS] == _refine.STEINER_LIMIT)
 
+
+_AFTER_RECOVERY = (_pipeline.FINISHED, _pipeline.STAGE_CARVING, _pipeline.STAGE_REFINEMENT)
 
 # what mesh_pslg gets for an absent argument (shared: the kernel does not write them)
 _NO_REFINEMENT = Refinement()

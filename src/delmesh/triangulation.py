@@ -48,8 +48,6 @@ def validate_points(points, name: str = "points") -> np.ndarray:
     return arr
 
 
-
-
 def check_exact_range(points: np.ndarray, name: str = "points") -> None:
     """Raise InvalidInputError if the (n, 2) float64 points mix magnitudes too far apart
     for exact arithmetic (a coordinate of 1e-300 next to 1.0): the mesh could be wrong."""

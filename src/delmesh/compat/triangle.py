@@ -95,9 +95,7 @@ _NO_ROWS.setflags(write=False)
 
 
 def _rows(value) -> np.ndarray:
-    """An optional input table (holes, regions) as a float64 2-d array; (0, 0) if absent."""
-    if value is None:
-        return _NO_ROWS  # (never returned to the caller: only its length is read)
+    """A given input table (holes, regions) as a float64 2-d array; (0, 0) if empty."""
     arr = np.array(value, dtype=np.float64)
     return arr.reshape(len(arr), -1) if arr.size else np.zeros((0, 0))
 

@@ -212,6 +212,21 @@ def _wedge_sides(points, other, v, j, lo, hi):
             points[w, 0] - points[v, 0], points[w, 1] - points[v, 1])
 
 
+WEDGE_SLACK = 1e-9  # corner_angles' pre-test errs towards "narrow" by this much in cosine
+
+
+@helper
+def _cos_width(points, other, v, j, lo, hi):
+    """Cosine of the width of vertex v's wedge j (unit vectors: no overflow); 1 for a
+    degenerate side."""
+    ux, uy, wx, wy = _wedge_sides(points, other, v, j, lo, hi)
+    lu = math.hypot(ux, uy)
+    lw = math.hypot(wx, wy)
+    if lu == 0.0 or lw == 0.0:
+        return 1.0
+    return (ux / lu) * (wx / lw) + (uy / lu) * (wy / lw)
+
+
 @kernel
 def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
     """(n,) float64: for vertices below n, the smallest angle (radians) between two
@@ -271,10 +286,14 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
         if hi - lo < 2:
             continue
         for j in range(lo, hi):
-            ux, uy, wx, wy = _wedge_sides(points, other, v, j, lo, hi)
-            cross = ux * wy - uy * wx
-            if cross >= 0.0 and ux * wx + uy * wy >= cos_relevant * math.sqrt((ux * ux + uy * uy) * (wx * wx + wy * wy)):
-                narrow[j] = True  # (on rounding ties, narrow: the width is computed below)
+            # a pseudo-angle span of 2 is half a turn: wider wedges are never narrow (and
+            # the wrap-around wedge of directions that all coincide is a full turn)
+            span = (key[j + 1] if j + 1 < hi else key[lo] + 4.0) - key[j]
+            if span >= 2.0:
+                continue
+            cos_width = _cos_width(points, other, v, j, lo, hi)
+            if cos_width >= cos_relevant - WEDGE_SLACK:
+                narrow[j] = True  # (with some slack: the width is computed exactly below)
                 unsettled[v] = True
     # mark the narrow wedges holding a live corner (at unsettled vertices only)
     in_domain = np.zeros(degree[n], dtype=np.bool_)
@@ -319,7 +338,15 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
             if not (narrow[j] and in_domain[j]):
                 continue
             ux, uy, wx, wy = _wedge_sides(points, other, v, j, lo, hi)
+            # unit vectors: products of raw coordinates overflow beyond ~1e77
+            lu = math.hypot(ux, uy)
+            lw = math.hypot(wx, wy)
+            if lu == 0.0 or lw == 0.0:
+                continue
+            ux, uy, wx, wy = ux / lu, uy / lu, wx / lw, wy / lw
             width = math.atan2(ux * wy - uy * wx, ux * wx + uy * wy)
+            if width < 0.0:
+                width += 2.0 * math.pi  # (a wedge of nearly half a turn, by rounding)
             if width < relevant:
                 out[v] = min(out[v], width)
     return out

@@ -1,4 +1,4 @@
-"""Scans of input arrays, for the validation in the Python API.
+"""Scans of input arrays, for the validation in the Python API and the pipeline kernel.
 
 numpy's ``np.isfinite(a).all()`` is two calls and a temporary array: on the small inputs
 where the Python side's overhead shows, one compiled loop is several times cheaper.

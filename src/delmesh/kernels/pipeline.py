@@ -39,7 +39,7 @@ INFO_STAGE = 0
 INFO_SEGMENT_STATUS = 1
 INFO_DELAUNAY_STATUS = 2
 INFO_CODE = 3  # carving's code
-INFO_WHICH = 4  # the offending segment row, hole, or n_holes + region index
+INFO_WHICH = 4  # the offending segment row; hole, or n_holes + region index (carving); row (input)
 INFO_DUPLICATES = 5  # duplicate points merged
 INFO_ZERO_SEGMENTS = 6  # zero-length segments dropped, and the first one's row
 INFO_FIRST_ZERO = 7
@@ -47,8 +47,7 @@ INFO_REPEATED_SEGMENTS = 8  # repeated segments dropped, and the first one's row
 INFO_FIRST_REPEATED = 9
 INFO_STEINER = 10  # vertices added by refinement
 INFO_REFINE_STATUS = 11  # refine's status (DONE, STEINER_LIMIT, ...)
-INFO_CROSSINGS = 12  # vertices added at segment crossings
-N_INFO = 13
+N_INFO = 12
 
 
 @kernel
@@ -101,7 +100,6 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
     info[INFO_FIRST_ZERO] = drops[1]
     info[INFO_REPEATED_SEGMENTS] = drops[2]
     info[INFO_FIRST_REPEATED] = drops[3]
-    info[INFO_CROSSINGS] = n_points - n
     if segment_status != OK:
         info[INFO_STAGE] = STAGE_SEGMENTS
         info[INFO_WHICH] = drops[0]
@@ -145,7 +143,6 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
             s = np.sqrt((points_all[n + c, 0] - points[a, 0]) ** 2 + (points_all[n + c, 1] - points[a, 1]) ** 2)
             s /= max(length, 1e-300)
             attrs[n + c] = (1.0 - s) * point_attributes[a] + s * point_attributes[b]
-    keep = np.empty(n_tri, dtype=np.bool_)
     demand = 0.0
     if refine_wanted:
         (points_all, attrs, n_points, tv, tw, mk, n_tri, live, region_attr, region_area, n_steiner,
@@ -162,6 +159,7 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
         for t in range(n_tri):
             keep[t] = live[t] == ALIVE  # refine's LIVE is carving's ALIVE
     else:
+        keep = np.empty(n_tri, dtype=np.bool_)
         for t in range(n_tri):
             keep[t] = state[t] == ALIVE
     return (info, demand) + extract_mesh(tv, tw, mk, n_tri, keep, order, n_points, region_attr, seg_markers,
@@ -189,8 +187,12 @@ def _apply_cell_seeds(points, tv, tw, n_tri, cell_seeds, state, region_attr, reg
         t = tris[i]
         if t < 0:
             continue
-        attribute = cell_seeds[i, 2]
-        region_attr[t] = 0.0 if np.isnan(attribute) else attribute
+        attribute = cell_seeds[i, 2]  # (as np.nan_to_num: NaN, no attribute, is 0)
+        if np.isnan(attribute):
+            attribute = 0.0
+        elif np.isinf(attribute):
+            attribute = np.finfo(np.float64).max if attribute > 0 else -np.finfo(np.float64).max
+        region_attr[t] = attribute
         region_area[t] = cell_seeds[i, 3] if cell_seeds[i, 3] > 0.0 else -1.0
         covered[t] = True
     for t in range(n_tri):

@@ -589,7 +589,7 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     state (n_tri,) int8 (1 = live); region (n_tri,) float64; max_area_of (n_tri,)
     float64 (<= 0: none); seg_ends (s + 1, 2) int64 endpoints of segment id (row 0
     unused); corner_angle (n_input,) float64: smallest angle (radians) between two segments
-    at each input vertex (inf: fewer than two); min_angle degrees (0: no quality test); max_area global (<= 0: none);
+    at each input vertex (inf: fewer than two, or none narrower than the bound and 60 degrees); min_angle degrees (0: no quality test); max_area global (<= 0: none);
     use_local_area: honour max_area_of; max_steiner (< 0: none); no_steiner 0/1/2
     (-Y: no splits of boundary segments / -YY: of any segment); conforming 0/1/2 (1, -D:
     split every encroached subsegment even without -q; 2, -s: split every subsegment that
@@ -936,8 +936,8 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
             n_tri += 2
             legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge, False)
             inserted = p
-        # queue what the new vertex changed (one call site: inlining a copy of
-        # _after_insertion here saved 3 us of 51 on face.poly, for 17 s more first-run compile)
+        # queue what the new vertex changed (one call site, a plain call: an inlined copy
+        # of _after_insertion saved 3 us of 51 on face.poly for 17 s more first-run compile)
         if not _star_fits(tri_vertex, twin, vertex_edge, inserted, entries, meta, enc, n_enc):
             _save_pending(counters, inserted, split_u, split_v, retry_bad)
             status = NEED_ROOM
