@@ -203,28 +203,27 @@ def _pseudo_angle(dx, dy):
 
 
 @helper
-def _wedge_sides(points, other, v, j, lo, hi):
-    """The vectors from vertex v along the two segments bounding its wedge j, which runs
-    counter-clockwise from direction j to the next (the last wraps around to lo)."""
-    u = other[j]
-    w = other[j + 1] if j + 1 < hi else other[lo]
-    return (points[u, 0] - points[v, 0], points[u, 1] - points[v, 1],
-            points[w, 0] - points[v, 0], points[w, 1] - points[v, 1])
-
-
-WEDGE_SLACK = 1e-9  # corner_angles' pre-test errs towards "narrow" by this much in cosine
+def _unit_towards(points, v, w):
+    """The unit vector from vertex v towards vertex w ((0, 0) if they coincide). hypot:
+    squared coordinates overflow beyond ~1e154."""
+    dx = points[w, 0] - points[v, 0]
+    dy = points[w, 1] - points[v, 1]
+    length = math.hypot(dx, dy)
+    if length == 0.0:
+        return 0.0, 0.0
+    return dx / length, dy / length
 
 
 @helper
-def _cos_width(points, other, v, j, lo, hi):
-    """Cosine of the width of vertex v's wedge j (unit vectors: no overflow); 1 for a
-    degenerate side."""
-    ux, uy, wx, wy = _wedge_sides(points, other, v, j, lo, hi)
-    lu = math.hypot(ux, uy)
-    lw = math.hypot(wx, wy)
-    if lu == 0.0 or lw == 0.0:
-        return 1.0
-    return (ux / lu) * (wx / lw) + (uy / lu) * (wy / lw)
+def _wedge_sides(points, other, v, j, lo, hi):
+    """The unit vectors from vertex v along the two segments bounding its wedge j, which
+    runs counter-clockwise from direction j to the next (the last wraps around to lo)."""
+    ux, uy = _unit_towards(points, v, other[j])
+    wx, wy = _unit_towards(points, v, other[j + 1] if j + 1 < hi else other[lo])
+    return ux, uy, wx, wy
+
+
+WEDGE_SLACK = 1e-9  # corner_angles' pre-test errs towards "narrow" by this much in cosine
 
 
 @kernel
@@ -291,8 +290,8 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
             span = (key[j + 1] if j + 1 < hi else key[lo] + 4.0) - key[j]
             if span >= 2.0:
                 continue
-            cos_width = _cos_width(points, other, v, j, lo, hi)
-            if cos_width >= cos_relevant - WEDGE_SLACK:
+            ux, uy, wx, wy = _wedge_sides(points, other, v, j, lo, hi)
+            if ux * wx + uy * wy >= cos_relevant - WEDGE_SLACK:  # the cosine of its width
                 narrow[j] = True  # (with some slack: the width is computed exactly below)
                 unsettled[v] = True
     # mark the narrow wedges holding a live corner (at unsettled vertices only)
@@ -306,19 +305,11 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
                 continue
             lo = degree[x]
             hi = degree[x + 1]
-            p = tri_vertex[3 * t + (k + 1) % 3]
-            q = tri_vertex[3 * t + (k + 2) % 3]
-            ux = points[p, 0] - points[x, 0]
-            uy = points[p, 1] - points[x, 1]
-            wx = points[q, 0] - points[x, 0]
-            wy = points[q, 1] - points[x, 1]
-            lu = math.sqrt(ux * ux + uy * uy)
-            lw = math.sqrt(wx * wx + wy * wy)
-            if lu == 0.0 or lw == 0.0:
-                continue
+            ux, uy = _unit_towards(points, x, tri_vertex[3 * t + (k + 1) % 3])
+            wx, wy = _unit_towards(points, x, tri_vertex[3 * t + (k + 2) % 3])
             # the corner's bisector lies strictly inside the wedge holding the corner
-            bx = ux / lu + wx / lw
-            by = uy / lu + wy / lw
+            bx = ux + wx
+            by = uy + wy
             if bx == 0.0 and by == 0.0:
                 continue
             theta = _pseudo_angle(bx, by)
@@ -338,12 +329,6 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
             if not (narrow[j] and in_domain[j]):
                 continue
             ux, uy, wx, wy = _wedge_sides(points, other, v, j, lo, hi)
-            # unit vectors: products of raw coordinates overflow beyond ~1e77
-            lu = math.hypot(ux, uy)
-            lw = math.hypot(wx, wy)
-            if lu == 0.0 or lw == 0.0:
-                continue
-            ux, uy, wx, wy = ux / lu, uy / lu, wx / lw, wy / lw
             width = math.atan2(ux * wy - uy * wx, ux * wx + uy * wy)
             if width < 0.0:
                 width += 2.0 * math.pi  # (a wedge of nearly half a turn, by rounding)
