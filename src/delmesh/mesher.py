@@ -83,14 +83,12 @@ def read_input(source) -> PSLG:
             raise InvalidInputError("input dict needs a 'vertices' entry")
         pts = validate_points(source["vertices"], "vertices")
         n = len(pts)
-        attrs = source.get("vertex_attributes")
-        attrs = np.zeros((n, 0)) if attrs is None else _column_block(attrs, n, "vertex_attributes", np.float64)
+        attrs = _column_block(source.get("vertex_attributes"), n, "vertex_attributes", np.float64)
         markers = _marker_column(source.get("vertex_markers"), n, "vertex_markers")
         segments = _index_block(source.get("segments"), "segments", 2)
         seg_markers = _marker_column(source.get("segment_markers"), len(segments), "segment_markers")
         holes = _float_rows(source.get("holes"), "holes", 2)
-        regions = source.get("regions")
-        regions = _NO_REGIONS if regions is None else _float_rows(regions, "regions", 4)
+        regions = _float_rows(source.get("regions"), "regions", 4)
         return PSLG(pts, markers, attrs, segments, seg_markers, holes, regions)
     # (the dict is the common case: tested first, before the imports the others need)
     from .io import triangle_files as tf
@@ -127,9 +125,6 @@ def read_input(source) -> PSLG:
         )
     pts = validate_points(source)
     return _points_only(pts, np.zeros((len(pts), 0)), np.zeros(len(pts), np.int64))
-
-
-_NO_REGIONS = np.zeros((0, 4))  # (shared: nothing writes a PSLG's regions)
 
 
 def _points_only(points, attributes, markers) -> PSLG:
@@ -172,8 +167,7 @@ def _float_rows(value, name: str, width: int) -> np.ndarray:
     if arr.ndim != 2 or arr.shape[1] != width:
         raise InvalidInputError(f"{name}: expected shape (r, {width}), got {arr.shape}")
     arr = np.ascontiguousarray(arr)
-    # (also checked by the pipeline kernel, for the other producers of a PSLG; here for
-    # point sets too, which ignore holes and regions: bad input all the same)
+    # (point sets ignore holes and regions, but non-finite ones are bad input all the same)
     if not all_finite(arr, 2):
         raise InvalidInputError(f"{name}: non-finite coordinates")
     return arr

@@ -38,7 +38,8 @@ class PSLG:
     points (n, 2) float64; point_markers (n,) int64; point_attributes (n, na) float64;
     segments (k, 2) int64; segment_markers (k,) int64; holes (h, 2) float64;
     regions (r, 4) float64 rows [x, y, attribute, max_area] (max_area <= 0: none).
-    Every array C-contiguous with exactly these dtypes: the pipeline kernel takes them
+    Hole and region coordinates are finite (every producer checks them). Every array
+    C-contiguous with exactly these dtypes: the pipeline kernel takes them
     as they are (another dtype, layout or a read-only array would compile it again;
     __post_init__ converts what its producers did not).
     """
@@ -211,8 +212,8 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     (info, demand, triangles, neighbors, out_region, bfaces, bface_markers, used, out_points, markers,
      attrs) = _run_with_progress(_pipeline.mesh_pslg, progress, (
         pts, pslg.segments, pslg.segment_markers, pslg.point_markers, pslg.point_attributes, pslg.holes,
-        pslg.regions, bool(convex_hull), bool(ignore_holes), seeds, released, refinement is not None, float(r.min_angle), float(r.max_area), bool(r.region_areas),
-        int(r.max_steiner), int(r.no_steiner), 1 if r.conforming else (2 if r.segment_splitting else 0),
+        pslg.regions, bool(convex_hull), bool(ignore_holes), seeds, released, refinement is not None,
+        float(r.min_angle), float(r.max_area), bool(r.region_areas), int(r.max_steiner), int(r.no_steiner), 1 if r.conforming else (2 if r.segment_splitting else 0),
         r.size_field if r.size_field is not None else _NO_FIELD,
         r.size_box if r.size_box is not None else _NO_BOX,
     ))
@@ -247,11 +248,7 @@ def _raise_for_stage(info: list[int], demand: float, pslg: PSLG) -> None:
     """Turn the stage that stopped mesh_pslg (info, see kernels/pipeline.py) into an exception."""
     stage = info[_pipeline.INFO_STAGE]
     if stage == _pipeline.STAGE_INPUT:
-        code = info[_pipeline.INFO_CODE]
-        if code == _pipeline.BAD_MAGNITUDES:
-            check_exact_range(pslg.points)  # raises, with the magnitudes
-        name = "holes" if code == _pipeline.BAD_HOLE else "regions"
-        raise InvalidInputError(f"{name}: non-finite coordinates (row {info[_pipeline.INFO_WHICH]})")
+        check_exact_range(pslg.points)  # raises, with the magnitudes
     if stage == _pipeline.STAGE_SEGMENTS:
         if info[_pipeline.INFO_SEGMENT_STATUS] == _constrain.SEGMENT_OUT_OF_RANGE:
             bad = int(info[_pipeline.INFO_WHICH])

@@ -57,8 +57,7 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
             out["vertex_markers"] = _col32(point_markers)
     # (the Grid's arrays are C-contiguous int64: astype makes the int32 copies PyPI
     # triangle returns, writable, in one step)
-    regions = tri.get("regions")
-    regions = _rows(regions) if regions is not None else _NO_ROWS
+    regions = _rows(tri.get("regions"))
     if not options.no_ele_output:
         out["triangles"] = cells.astype(np.int32)
         # Triangle adds the regional attribute (-A) only to a PSLG with regions.
@@ -72,8 +71,7 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
         if not options.no_boundary_markers:
             out["segment_markers"] = _col32(grid.bface_regions)
         if options.pslg:
-            holes = tri.get("holes")
-            holes = _rows(holes) if holes is not None else _NO_ROWS
+            holes = _rows(tri.get("holes"))
             if len(holes):
                 out["holes"] = holes
             if len(regions):
@@ -95,7 +93,10 @@ _NO_ROWS.setflags(write=False)
 
 
 def _rows(value) -> np.ndarray:
-    """A given input table (holes, regions) as a float64 2-d array; (0, 0) if empty."""
+    """An optional input table (holes, regions) as a float64 2-d array; (0, 0) if absent
+    or empty."""
+    if value is None:
+        return _NO_ROWS  # (shared and read-only: only its length is read)
     arr = np.array(value, dtype=np.float64)
     return arr.reshape(len(arr), -1) if arr.size else np.zeros((0, 0))
 

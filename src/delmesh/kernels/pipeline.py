@@ -9,8 +9,6 @@ extract.extract_mesh) back to back and returns only what the Grid needs, with on
 status record for the Python side (pslg.constrained_delaunay) to turn into errors and
 warnings. The stages stay separate kernels, each with its own tests.
 """
-import math
-
 import numpy as np
 
 from ._config import kernel
@@ -27,19 +25,14 @@ STAGE_SEGMENTS = 1  # segment range check or recovery failed (INFO_SEGMENT_STATU
 STAGE_DELAUNAY = 2  # the points cannot be triangulated (INFO_DELAUNAY_STATUS)
 STAGE_CARVING = 3  # a hole or region point is misplaced, or nothing is left (INFO_CODE, INFO_WHICH)
 STAGE_REFINEMENT = 4  # refinement stopped (INFO_REFINE_STATUS; INFO_DEMAND in demand)
-STAGE_INPUT = 5  # INFO_CODE: BAD_HOLE / BAD_REGION (INFO_WHICH: the row) or BAD_MAGNITUDES
-
-# INFO_CODE of STAGE_INPUT
-BAD_HOLE = 1  # a hole point has a non-finite coordinate
-BAD_REGION = 2  # a region point has a non-finite coordinate
-BAD_MAGNITUDES = 3  # the points' magnitudes lie too far apart for exact arithmetic
+STAGE_INPUT = 5  # the points' magnitudes lie too far apart for exact arithmetic
 
 # Layout of the (N_INFO,) int64 info record.
 INFO_STAGE = 0
 INFO_SEGMENT_STATUS = 1
 INFO_DELAUNAY_STATUS = 2
 INFO_CODE = 3  # carving's code
-INFO_WHICH = 4  # the offending segment row; hole, or n_holes + region index (carving); row (input)
+INFO_WHICH = 4  # the offending segment row; hole, or n_holes + region index (carving)
 INFO_DUPLICATES = 5  # duplicate points merged
 INFO_ZERO_SEGMENTS = 6  # zero-length segments dropped, and the first one's row
 INFO_FIRST_ZERO = 7
@@ -56,10 +49,10 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
               use_local_area, max_steiner, no_steiner, conforming, size_field, size_box, progress):
     """Constrained Delaunay triangulation of a PSLG, carved, optionally refined, extracted.
 
-    points (n, 2) float64 (finite, n >= 3; their magnitudes are checked here, as are the
-    hole and region coordinates, which must be finite: STAGE_INPUT); segments (k, 2) int64 caller's vertex numbers (range-checked here) with markers (k,)
-    int64; point_markers (n,) int64; point_attributes (n, na) float64; holes (h, 2) and
-    regions (r, 4) float64 (see carve_domain); keep_hull (-c: the hull edges become
+    points (n, 2) float64 (finite, n >= 3; their magnitude range is checked here:
+    STAGE_INPUT); segments (k, 2) int64 caller's vertex numbers (range-checked here) with
+    markers (k,) int64; point_markers (n,) int64; point_attributes (n, na) float64; holes
+    (h, 2) and regions (r, 4) float64 with finite coordinates (see carve_domain); keep_hull (-c: the hull edges become
     segments, marker 0), ignore_holes (-O); for -r, cell_seeds (m, 4) float64 rows [x,
     y, attribute (NaN: none), max_area (<= 0: none)] at the centroids of the input
     mesh's triangles (what no seed reaches is a hole) and released_segments (q,) int64
@@ -76,21 +69,9 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
     n = points.shape[0]
     na = point_attributes.shape[1]
     info = np.zeros(N_INFO, dtype=np.int64)
-    info[INFO_STAGE] = STAGE_INPUT
-    for i in range(holes.shape[0]):
-        if not (math.isfinite(holes[i, 0]) and math.isfinite(holes[i, 1])):
-            info[INFO_CODE] = BAD_HOLE
-            info[INFO_WHICH] = i
-            return (info, 0.0) + _nothing(na)
-    for i in range(regions.shape[0]):
-        if not (math.isfinite(regions[i, 0]) and math.isfinite(regions[i, 1])):
-            info[INFO_CODE] = BAD_REGION
-            info[INFO_WHICH] = i
-            return (info, 0.0) + _nothing(na)
     if not in_exact_range(points):
-        info[INFO_CODE] = BAD_MAGNITUDES
+        info[INFO_STAGE] = STAGE_INPUT
         return (info, 0.0) + _nothing(na)
-    info[INFO_STAGE] = FINISHED
     (order, tv, tw, mk, n_tri, n_duplicates, points_all, n_points, crossing_ids, segs, seg_index, drops,
      delaunay_status, segment_status) = triangulate_pslg(points, hilbert_levels(n), segments)
     info[INFO_SEGMENT_STATUS] = segment_status
@@ -155,15 +136,20 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
         if refine_status != DONE and refine_status != STEINER_LIMIT:  # the limit: only a warning
             info[INFO_STAGE] = STAGE_REFINEMENT
             return (info, demand) + _nothing(na)
-        keep = np.empty(n_tri, dtype=np.bool_)
-        for t in range(n_tri):
-            keep[t] = live[t] == ALIVE  # refine's LIVE is carving's ALIVE
+        keep = _alive(live, n_tri)  # (refine's LIVE is carving's ALIVE)
     else:
-        keep = np.empty(n_tri, dtype=np.bool_)
-        for t in range(n_tri):
-            keep[t] = state[t] == ALIVE
+        keep = _alive(state, n_tri)
     return (info, demand) + extract_mesh(tv, tw, mk, n_tri, keep, order, n_points, region_attr, seg_markers,
                                          points, point_markers, points_all, attrs)
+
+
+@kernel
+def _alive(states, n_tri):
+    """(n_tri,) bool: which of the first n_tri triangle states are ALIVE (int8 or int64)."""
+    keep = np.empty(n_tri, dtype=np.bool_)
+    for t in range(n_tri):
+        keep[t] = states[t] == ALIVE
+    return keep
 
 
 @kernel

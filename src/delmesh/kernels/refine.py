@@ -589,7 +589,8 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     state (n_tri,) int8 (1 = live); region (n_tri,) float64; max_area_of (n_tri,)
     float64 (<= 0: none); seg_ends (s + 1, 2) int64 endpoints of segment id (row 0
     unused); corner_angle (n_input,) float64: smallest angle (radians) between two segments
-    at each input vertex (inf: fewer than two, or none narrower than the bound and 60 degrees); min_angle degrees (0: no quality test); max_area global (<= 0: none);
+    at each input vertex (inf: fewer than two, or none narrower than both the bound and
+    60 degrees); min_angle degrees (0: no quality test); max_area global (<= 0: none);
     use_local_area: honour max_area_of; max_steiner (< 0: none); no_steiner 0/1/2
     (-Y: no splits of boundary segments / -YY: of any segment); conforming 0/1/2 (1, -D:
     split every encroached subsegment even without -q; 2, -s: split every subsegment that
