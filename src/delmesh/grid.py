@@ -131,33 +131,21 @@ class Grid:
         return nb
 
     @cached_property
-    def _edges_and_boundary(self):
-        edges, boundary = _topology.edges_from_neighbors(self.cells, self.neighbors)
+    def _edge_table(self):
+        edges, markers = edge_table(self.cells, self.neighbors, self.bfaces, self.bface_regions, self.n_points)
         edges.setflags(write=False)
-        boundary.setflags(write=False)
-        return edges, boundary
+        markers.setflags(write=False)
+        return edges, markers
 
     @property
     def edges(self) -> np.ndarray:
         """(e, 2) int64: every edge of the cells once."""
-        return self._edges_and_boundary[0]
+        return self._edge_table[0]
 
-    @cached_property
+    @property
     def edge_markers(self) -> np.ndarray:
         """(e,) int64 Triangle-style edge markers: a bface's region, 1 on other boundary edges, 0 inside."""
-        edges, boundary = self._edges_and_boundary
-        markers = boundary.astype(np.int64)
-        if len(self.bfaces):
-            n = self.n_points
-            key_b = np.minimum(self.bfaces[:, 0], self.bfaces[:, 1]) * n + np.maximum(self.bfaces[:, 0], self.bfaces[:, 1])
-            key_e = np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1])
-            order = np.argsort(key_b)
-            pos = np.searchsorted(key_b[order], key_e)
-            pos = np.minimum(pos, len(order) - 1)
-            hit = key_b[order][pos] == key_e
-            markers[hit] = self.bface_regions[order][pos[hit]]
-        markers.setflags(write=False)
-        return markers
+        return self._edge_table[1]
 
     @cached_property
     def cell_areas(self) -> np.ndarray:
@@ -238,3 +226,22 @@ class Grid:
             f"Grid({self.n_points} points, {self.n_cells} cells, {len(self.bfaces)} bfaces, "
             f"regions {sorted(set(self.cell_regions.tolist()))[:8]})"
         )
+
+
+def edge_table(cells: np.ndarray, neighbors: np.ndarray, bfaces: np.ndarray, bface_regions: np.ndarray,
+               n_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every edge of the (m, 3) int64 cells once, (e, 2) int64, with Triangle-style markers
+    (e,) int64: the region of the bface on it, else 1 on the boundary, 0 inside.
+    neighbors (m, 3) int64 (-1: boundary); bfaces (k, 2) int64 with regions (k,) int64."""
+    edges, boundary = _topology.edges_from_neighbors(cells, neighbors)
+    markers = boundary.astype(np.int64)
+    if len(bfaces):
+        n = n_points
+        key_b = np.minimum(bfaces[:, 0], bfaces[:, 1]) * n + np.maximum(bfaces[:, 0], bfaces[:, 1])
+        key_e = np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1])
+        order = np.argsort(key_b)
+        pos = np.searchsorted(key_b[order], key_e)
+        pos = np.minimum(pos, len(order) - 1)
+        hit = key_b[order][pos] == key_e
+        markers[hit] = bface_regions[order][pos[hit]]
+    return edges, markers

@@ -15,7 +15,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -38,6 +38,32 @@ class Report:
         out = [f"  {k}: {v}" for k, v in self.counts.items()]
         out += [f"  {k} time: {1e3 * v:.1f} ms" for k, v in self.timings.items()]
         return out
+
+
+class MeshArrays(NamedTuple):
+    """A finished mesh as fresh, writable arrays, not shared with the input (what a Grid
+    is made of; the PyPI-triangle compat layer hands them out as they are).
+
+    points (n, 2) float64; cells (m, 3) int64 counterclockwise; neighbors (m, 3) int64
+    (-1: boundary); bfaces (k, 2) int64 with bface_regions (k,) int64; point_markers (n,)
+    int64; point_attributes (n, na) float64; cell_regions (m,) int64 or None (1
+    everywhere); cell_attributes (m, 1) float64 with -A, else None.
+    """
+
+    points: np.ndarray
+    cells: np.ndarray
+    neighbors: np.ndarray
+    bfaces: np.ndarray
+    bface_regions: np.ndarray
+    point_markers: np.ndarray
+    point_attributes: np.ndarray
+    cell_regions: np.ndarray | None
+    cell_attributes: np.ndarray | None
+
+    def grid(self) -> Grid:
+        """The Grid of these arrays (they become read-only: the Grid owns them)."""
+        return Grid._trusted(self.points, self.cells, self.bfaces, self.cell_regions, self.bface_regions,
+                             self.point_markers, self.point_attributes, self.cell_attributes, self.neighbors)
 
 
 # (-i -F -l choose Triangle's algorithm for the same Delaunay triangulation and -X turns
@@ -317,6 +343,12 @@ def run(source, options: Options, *, size=None, unsuitable=None) -> tuple[Grid, 
     arrays ((m, 2), (m, 2), (m, 2), (m,)) returning a bool array: flagged triangles are
     refined (their area bound halved, round after round) until none is flagged.
     """
+    arrays, report = mesh(source, options, size=size, unsuitable=unsuitable)
+    return arrays.grid(), report
+
+
+def mesh(source, options: Options, *, size=None, unsuitable=None) -> tuple[MeshArrays, Report]:
+    """As run, but the mesh as fresh arrays (no Grid)."""
     report = Report()
     t0 = time.perf_counter()
     if options.refine:
@@ -324,28 +356,31 @@ def run(source, options: Options, *, size=None, unsuitable=None) -> tuple[Grid, 
         options = options.replace(pslg=True)
     else:
         data = read_input(source)
-    t1 = time.perf_counter()
-    report.timings["input"] = t1 - t0
+    report.timings["input"] = time.perf_counter() - t0
     if options.user_test and unsuitable is None:
         raise OptionsError("-u needs a test: pass unsuitable=callable (Python API) to triangulate")
-    if options.pslg or size is not None or unsuitable is not None or _refinement(options) is not None:
-        grid = _run_pslg(data, options, report, size=size)
+    refinement = _refinement(options, size, data.points)
+    if options.pslg or refinement is not None or unsuitable is not None:
+        arrays = _run_pslg(data, options, report, refinement)
         if unsuitable is not None:
-            grid = _refine_until_suitable(grid, options, report, unsuitable, size)
+            arrays = _refine_until_suitable(arrays, options, report, unsuitable, size)
     else:
-        grid = _run_points(data, options, report)
-    t3 = time.perf_counter()
-    report.timings["total"] = t3 - t0
-    report.counts.update({"input vertices": len(data.points), "output vertices": grid.n_points,
-                          "triangles": grid.n_cells, "boundary faces": len(grid.bfaces)})
+        arrays = _run_points(data, options, report)
+    report.timings["total"] = time.perf_counter() - t0
+    counts = report.counts
+    counts["input vertices"] = len(data.points)
+    counts["output vertices"] = len(arrays.points)
+    counts["triangles"] = len(arrays.cells)
+    counts["boundary faces"] = len(arrays.bfaces)
     if options.check_consistency:
         from .checks import delaunay_offenders
 
-        bad = delaunay_offenders(grid) if not options.pslg else np.zeros((0, 2))
-        report.counts["non-Delaunay edges (check -C)"] = len(bad)
+        copies = MeshArrays(*(None if a is None else a.copy() for a in arrays))
+        bad = delaunay_offenders(copies.grid()) if not options.pslg else np.zeros((0, 2))
+        counts["non-Delaunay edges (check -C)"] = len(bad)
         if len(bad):
             raise RuntimeError(f"consistency check failed: {len(bad)} non-Delaunay edges")
-    return grid, report
+    return arrays, report
 
 
 def _warn_duplicates(n_dup: int, duplicate_of: np.ndarray | None = None) -> None:
@@ -358,7 +393,7 @@ def _warn_duplicates(n_dup: int, duplicate_of: np.ndarray | None = None) -> None
     warnings.warn(f"{n_dup} duplicate vertex(es) ignored{where}", DuplicatePointsWarning, stacklevel=4)
 
 
-def _run_points(data: PSLG, options: Options, report: Report) -> Grid:
+def _run_points(data: PSLG, options: Options, report: Report) -> MeshArrays:
     t1 = time.perf_counter()
     with warnings.catch_warnings():
         # The duplicate count is reported below, in the caller's frame.
@@ -375,9 +410,9 @@ def _run_points(data: PSLG, options: Options, report: Report) -> Grid:
     on_hull[hull] = True
     markers[on_hull & (markers == 0)] = 1
     used = tri.duplicate_of < 0
-    # copies: the Grid takes its arrays as they are, and these may be the caller's
-    return _make_grid(options, data.points.copy(), tri.triangles, tri.neighbors, bfaces,
-                      np.ones(len(bfaces), np.int64), markers, data.point_attributes.copy(), used, None)
+    # copies: the result's arrays are handed out as they are, and these may be the caller's
+    return _finish(options, data.points.copy(), tri.triangles, tri.neighbors, bfaces,
+                   np.ones(len(bfaces), np.int64), markers, data.point_attributes.copy(), used, None)
 
 
 # The CLI installs a callback here to show refinement progress (off with -Q).
@@ -441,12 +476,13 @@ def _refinement(options: Options, size=None, points=None) -> Refinement | None:
 MAX_USER_ROUNDS = 60  # halvings of the area bound for -u; 2**-60 of a triangle is below rounding
 
 
-def _refine_until_suitable(grid: Grid, options: Options, report: Report, unsuitable, size) -> Grid:
+def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report, unsuitable, size) -> MeshArrays:
     """-u: refine the triangles the user's test flags, round by round (-r with halved
     per-triangle areas), until none is flagged."""
     for rounds in range(MAX_USER_ROUNDS):
-        p = grid.points[grid.cells]
-        area = np.abs(grid.cell_areas)
+        p = mesh.points[mesh.cells]
+        area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                            - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0]))
         flags = np.asarray(unsuitable(p[:, 0], p[:, 1], p[:, 2], area))
         if flags.shape != area.shape:
             try:  # a scalar test: call it per triangle
@@ -456,24 +492,23 @@ def _refine_until_suitable(grid: Grid, options: Options, report: Report, unsuita
         flags = flags.astype(bool)
         report.counts["triangles flagged by -u, round %d" % (rounds + 1)] = int(flags.sum())
         if not flags.any():
-            return grid
+            return mesh
         areas = np.where(flags, area / 2.0, -1.0)
-        source = {"vertices": grid.points, "vertex_markers": grid.point_markers,
-                  "vertex_attributes": grid.point_attributes, "triangles": grid.cells,
-                  "triangle_max_area": areas, "segments": grid.bfaces, "segment_markers": grid.bface_regions}
-        if grid.cell_attributes.shape[1]:
-            source["triangle_attributes"] = grid.cell_attributes[:, :1]
+        source = {"vertices": mesh.points, "vertex_markers": mesh.point_markers,
+                  "vertex_attributes": mesh.point_attributes, "triangles": mesh.cells,
+                  "triangle_max_area": areas, "segments": mesh.bfaces, "segment_markers": mesh.bface_regions}
+        if mesh.cell_attributes is not None:
+            source["triangle_attributes"] = mesh.cell_attributes[:, :1]
         sub = options.replace(refine=True, pslg=True, area_constraints_from_input=True)
         data = read_mesh_input(source, sub)
-        grid = _run_pslg(data, sub, report, size=size)
+        mesh = _run_pslg(data, sub, report, _refinement(sub, size, data.points))
     warnings.warn(f"-u: triangles still flagged after {MAX_USER_ROUNDS} rounds of refinement",
                   RefinementWarning, stacklevel=3)
-    return grid
+    return mesh
 
 
-def _run_pslg(data: PSLG, options: Options, report: Report, size=None) -> Grid:
+def _run_pslg(data: PSLG, options: Options, report: Report, refinement: Refinement | None) -> MeshArrays:
     t1 = time.perf_counter()
-    refinement = _refinement(options, size, data.points)
     if not options.pslg:
         # a point set: mesh its convex hull, whose edges act as segments (Triangle's rule)
         data = PSLG(data.points, data.point_markers, data.point_attributes, np.zeros((0, 2), np.int64),
@@ -481,23 +516,26 @@ def _run_pslg(data: PSLG, options: Options, report: Report, size=None) -> Grid:
     res = constrained_delaunay(data, convex_hull=options.convex_hull or not options.pslg,
                                ignore_holes=options.ignore_holes, refinement=refinement,
                                progress=PROGRESS.get("callback"))
-    report.timings["constrained Delaunay + carving" + (" + refinement" if refinement else "")] = time.perf_counter() - t1
+    counts = report.counts
     if refinement is not None:
-        report.counts["Steiner points"] = res.n_steiner
+        report.timings["constrained Delaunay + carving + refinement"] = time.perf_counter() - t1
+        counts["Steiner points"] = res.n_steiner
         if res.steiner_limit_reached:
             warnings.warn(f"the Steiner point limit -S{options.max_steiner} was reached; the mesh may "
                           "not meet the quality and area bounds", RefinementWarning, stacklevel=4)
+    else:
+        report.timings["constrained Delaunay + carving"] = time.perf_counter() - t1
     _warn_duplicates(res.n_duplicates)
-    report.counts["duplicate vertices"] = res.n_duplicates
-    report.counts["vertices added at segment crossings"] = len(res.points) - len(data.points)
+    counts["duplicate vertices"] = res.n_duplicates
+    counts["vertices added at segment crossings"] = len(res.points) - len(data.points)
     with_attributes = data.cell_seeds is not None and not np.isnan(data.cell_seeds[:, 2]).all()
     regions = res.triangle_region if len(data.regions) or with_attributes else None
-    return _make_grid(options, res.points, res.triangles, res.neighbors, res.bfaces, res.bface_markers,
-                      res.point_markers, res.point_attributes, res.used, regions)
+    return _finish(options, res.points, res.triangles, res.neighbors, res.bfaces, res.bface_markers,
+                   res.point_markers, res.point_attributes, res.used, regions)
 
 
-def _make_grid(options, points, cells, neighbors, bfaces, bface_regions, markers, attrs, used, regions) -> Grid:
-    """Assemble the Grid; -j drops unused vertices (renumbering), -A adds the region attribute."""
+def _finish(options, points, cells, neighbors, bfaces, bface_regions, markers, attrs, used, regions) -> MeshArrays:
+    """The finished mesh: -j drops unused vertices (renumbering), -A adds the region attribute."""
     if options.jettison_unused and not used.all():
         new_number = np.cumsum(used) - 1
         points, attrs, markers = points[used], attrs[used], markers[used]
@@ -507,8 +545,8 @@ def _make_grid(options, points, cells, neighbors, bfaces, bface_regions, markers
         column = regions if regions is not None else np.zeros(len(cells))
         cell_attributes = column.reshape(-1, 1)
     cell_regions = np.round(regions).astype(np.int64) if regions is not None else None
-    return Grid._trusted(points, cells, bfaces, cell_regions, bface_regions, markers, attrs,
-                         cell_attributes, neighbors)
+    return MeshArrays(points, cells, neighbors, bfaces, bface_regions, markers, attrs, cell_regions,
+                      cell_attributes)
 
 
 def triangulate(source, switches: str | Sequence[str] | Options = "", *, size=None, unsuitable=None,

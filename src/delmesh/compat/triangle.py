@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from .. import mesher
+from ..grid import edge_table
 from ..triangulation import triangulate_points
 from ..voronoi import voronoi_of_triangulation
 
@@ -39,37 +40,36 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
     # PyPI triangle runs in memory: the switches that suppress an output file leave the
     # matching keys out of the result, as PyPI triangle does: N the vertex keys, E the
     # triangle keys, P the .poly keys (segments, holes, regions).
-    grid, _ = mesher.run(tri, options)
-    points, cells = grid.points, grid.cells
-    point_markers, point_attributes = grid.point_markers, grid.point_attributes
+    mesh, _ = mesher.mesh(tri, options)  # (fresh arrays, handed out as they are)
+    points, cells = mesh.points, mesh.cells
+    point_markers, point_attributes = mesh.point_markers, mesh.point_attributes
     if options.order == 2:  # six-node triangles; neighbours, edges, segments keep the corners
         from ..second_order import to_second_order
 
         points, cells, point_markers, point_attributes = to_second_order(
-            grid.points, grid.cells, grid.neighbors, grid.bfaces, grid.bface_regions,
-            grid.point_markers, grid.point_attributes)
+            mesh.points, mesh.cells, mesh.neighbors, mesh.bfaces, mesh.bface_regions,
+            mesh.point_markers, mesh.point_attributes)
     out: dict[str, np.ndarray] = {}
     if not options.no_node_output:
-        out["vertices"] = np.array(points)
+        out["vertices"] = points
         if point_attributes.shape[1]:
-            out["vertex_attributes"] = np.array(point_attributes)
+            out["vertex_attributes"] = point_attributes
         if not options.no_boundary_markers:
             out["vertex_markers"] = _col32(point_markers)
-    # (the Grid's arrays are C-contiguous int64: astype makes the int32 copies PyPI
-    # triangle returns, writable, in one step)
+    # (int64 results: astype makes the int32 copies PyPI triangle returns)
     regions = _rows(tri.get("regions"))
     if not options.no_ele_output:
         out["triangles"] = cells.astype(np.int32)
         # Triangle adds the regional attribute (-A) only to a PSLG with regions.
-        if options.regional_attributes and options.pslg and len(regions) and grid.cell_attributes.shape[1]:
-            out["triangle_attributes"] = np.array(grid.cell_attributes, dtype=np.float64)
+        if options.regional_attributes and options.pslg and len(regions) and mesh.cell_attributes is not None:
+            out["triangle_attributes"] = mesh.cell_attributes
     if options.neighbors:
-        out["neighbors"] = grid.neighbors.astype(np.int32)
+        out["neighbors"] = mesh.neighbors.astype(np.int32)
     if (options.convex_hull or options.pslg) and not options.no_poly_output:
         # Triangle lists hull segments with the domain on their right.
-        out["segments"] = grid.bfaces[:, ::-1].astype(np.int32)  # (a C-contiguous copy)
+        out["segments"] = mesh.bfaces[:, ::-1].astype(np.int32)  # (a C-contiguous copy)
         if not options.no_boundary_markers:
-            out["segment_markers"] = _col32(grid.bface_regions)
+            out["segment_markers"] = _col32(mesh.bface_regions)
         if options.pslg:
             holes = _rows(tri.get("holes"))
             if len(holes):
@@ -77,14 +77,16 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
             if len(regions):
                 out["regions"] = regions
     if options.edges:
-        out["edges"] = grid.edges.astype(np.int32)
+        edges, edge_markers = edge_table(mesh.cells, mesh.neighbors, mesh.bfaces, mesh.bface_regions,
+                                         len(mesh.points))
+        out["edges"] = edges.astype(np.int32)
         if not options.no_boundary_markers:
-            out["edge_markers"] = _col32(grid.edge_markers)
+            out["edge_markers"] = _col32(edge_markers)
     return out
 
 
 def _col32(a: np.ndarray) -> np.ndarray:
-    """A Grid's (n,) int64 column as PyPI triangle's (n, 1) int32 (a new array)."""
+    """An (n,) int64 column as PyPI triangle's (n, 1) int32 (a new array)."""
     return a.astype(np.int32).reshape(-1, 1)
 
 
