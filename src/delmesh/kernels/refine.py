@@ -619,7 +619,10 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     if not (corner_angle[:n_input] < cluster_angle).any():
         cluster_corners = corner_angle[:0]
     _set_vertex_edges(tri_vertex, n_tri, vertex_edge)
-    stack = np.empty(4 * n_tri + 64, dtype=np.int64)
+    # The flip stack (and the undo log at its end) needs 3 slots a triangle: sized for the
+    # triangle arrays' capacity, so that it only grows when they do (sized for the
+    # current count, it stopped the loop three times on face.poly to grow).
+    stack = np.empty(tri_vertex.shape[0] + 64, dtype=np.int64)
     hits = np.empty((16, 2), dtype=np.int64)  # encroached subsegments of one Steiner point
     has_quality = min_angle > 0.0
     # conforming: 0 none, 1 -D (every subsegment Gabriel), 2 -s (every subsegment a
@@ -684,7 +687,7 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
         vertex_edge = _grow_1d(vertex_edge, n_points + 1, -1)
         vertex_segment = _grow_1d(vertex_segment, n_points + 1, -1)
         if stack.shape[0] < 3 * (n_tri + 2) + 16:
-            stack = np.empty(4 * n_tri + 64, dtype=np.int64)
+            stack = np.empty(tri_vertex.shape[0] + 64, dtype=np.int64)
         p = counters[C_PENDING]
         room = ROOM
         if p >= 0:
