@@ -395,20 +395,20 @@ def _warn_duplicates(n_dup: int, duplicate_of: np.ndarray | None = None) -> None
 
 def _run_points(data: PSLG, options: Options, report: Report) -> MeshArrays:
     t1 = time.perf_counter()
-    with warnings.catch_warnings():
-        # The duplicate count is reported below, in the caller's frame.
-        warnings.simplefilter("ignore", DuplicatePointsWarning)
-        tri = triangulate_points(data.points)
+    tri = triangulate_points(data.points, warn_duplicates=False)  # (reported below, with where)
     report.timings["Delaunay triangulation"] = time.perf_counter() - t1
-    _warn_duplicates(tri.n_duplicates, tri.duplicate_of)
-    report.counts["duplicate vertices"] = tri.n_duplicates
+    n_duplicates = tri.n_duplicates
+    _warn_duplicates(n_duplicates, tri.duplicate_of)
+    report.counts["duplicate vertices"] = n_duplicates
     hull = tri.hull
-    bfaces = np.column_stack([hull, np.roll(hull, -1)])
+    bfaces = np.empty((len(hull), 2), dtype=np.int64)  # hull edges (hull[i], hull[i + 1])
+    bfaces[:, 0] = hull
+    bfaces[:-1, 1] = hull[1:]
+    bfaces[-1, 1] = hull[0]
     # Triangle's rule: boundary vertices with marker 0 get marker 1; others keep theirs.
     markers = data.point_markers.copy()
-    on_hull = np.zeros(len(markers), dtype=bool)
-    on_hull[hull] = True
-    markers[on_hull & (markers == 0)] = 1
+    hull_markers = markers[hull]
+    markers[hull] = np.where(hull_markers == 0, 1, hull_markers)
     used = tri.duplicate_of < 0
     # copies: the result's arrays are handed out as they are, and these may be the caller's
     return _finish(options, data.points.copy(), tri.triangles, tri.neighbors, bfaces,
@@ -446,6 +446,25 @@ def size_field(size, points: np.ndarray, samples: int = SIZE_GRID) -> tuple[np.n
 
 def _refinement(options: Options, size=None, points=None) -> Refinement | None:
     """The refinement goals the switches (and a size function) ask for, or None."""
+    if size is None:
+        # (a pure function of the switches; Options are immutable and parsed strings are
+        # shared, so the goals are kept per Options object: deriving them cost ~1 us of
+        # a 60 us run on small inputs)
+        known = _GOALS.get(id(options))
+        if known is not None and known[0] is options:
+            return known[1]
+        if len(_GOALS) > 256:
+            _GOALS.clear()
+        goals = _goals(options, None, None)
+        _GOALS[id(options)] = (options, goals)
+        return goals
+    return _goals(options, size, points)
+
+
+_GOALS: dict[int, tuple[Options, Refinement | None]] = {}
+
+
+def _goals(options: Options, size, points) -> Refinement | None:
     wanted = (
         options.min_angle is not None
         or options.max_area is not None

@@ -154,14 +154,19 @@ class Refinement(NamedTuple):
     size_box: np.ndarray | None = None  # [x0, y0, dx, dy] of that grid
 
 
+_QUIET_FLAGS = np.zeros(2, dtype=np.int64)
+
+
 def _run_with_progress(kernel, progress, args):
     """Run the pipeline kernel (it takes a flags array last); with a progress callback,
     in a worker thread (the kernel releases the GIL) while this thread reports the
     Steiner count every half second and turns Ctrl-C into a request the kernel honours
     (during refinement). Returns the kernel's result."""
-    flags = np.zeros(2, dtype=np.int64)
     if progress is None:
-        return kernel(*args, flags)
+        # (nobody reads the count, and only the worker below is ever asked to stop: the
+        # runs without a callback can share one array)
+        return kernel(*args, _QUIET_FLAGS)
+    flags = np.zeros(2, dtype=np.int64)
     import threading
 
     result = []

@@ -106,11 +106,12 @@ class PointTriangulation:
     def hull(self) -> np.ndarray:
         """(h,) int64 hull vertices in counterclockwise order, starting at the smallest number."""
         cycle = self.order[_extract.hull_cycle(self.tri_vertex, self.twin, self.n_triangles, len(self.order))]
-        return np.roll(cycle, -int(np.argmin(cycle)))
+        first = int(cycle.argmin())
+        return np.concatenate((cycle[first:], cycle[:first]))  # (np.roll: 7 us on small inputs)
 
-    @property
+    @cached_property
     def n_duplicates(self) -> int:
-        return int((self.duplicate_of >= 0).sum())
+        return int(np.count_nonzero(self.duplicate_of >= 0))
 
 
 def check_triangulable(pts: np.ndarray) -> None:

@@ -100,7 +100,9 @@ def _rows(value) -> np.ndarray:
     if value is None:
         return _NO_ROWS  # (shared and read-only: only its length is read)
     arr = np.array(value, dtype=np.float64)
-    return arr.reshape(len(arr), -1) if arr.size else np.zeros((0, 0))
+    if not arr.size:
+        return np.zeros((0, 0))
+    return arr if arr.ndim == 2 else arr.reshape(len(arr), -1)
 
 
 def delaunay(pts) -> np.ndarray:
