@@ -42,6 +42,7 @@ FAILED_FLIPS = 1  # flip loop exceeded its bound (a bug)
 FAILED_TOPOLOGY = 2  # an edge or vertex expected in the mesh was not found (a bug)
 FAILED_LOOP = 3  # the segment work list did not shrink within its bound (a bug)
 SEGMENT_OUT_OF_RANGE = 4  # (triangulate_pslg) a segment endpoint is not a vertex number (bad input)
+NEED_ROOM = 5  # (_restore_delaunay, internal) its stack is full: grow it and call again
 
 
 @helper
@@ -129,6 +130,14 @@ def _grow_points(points, n_points):
         return points
     bigger = np.empty((2 * points.shape[0] + 16, 2), dtype=np.float64)
     bigger[:n_points] = points[:n_points]
+    return bigger
+
+
+@kernel
+def _grown_stack(arr, n_used):
+    """A copy of arr twice as large (plus 16) with its first n_used entries."""
+    bigger = np.empty(2 * arr.shape[0] + 16, dtype=arr.dtype)
+    bigger[:n_used] = arr[:n_used]
     return bigger
 
 
@@ -335,11 +344,14 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             pending[n_pending, 2] = seg_id
             n_pending += 1
         # --- 2. flip the crossings away (Sloan); the crossings are the ring buffer of
-        # vertex pairs, which needs one free slot
+        # vertex pairs, which needs one free slot; each ends as one created edge
         if n_cross + 1 > crossing_u.shape[0]:
             crossing_u = _grow_int(crossing_u, n_cross, 0)
             crossing_v = _grow_int(crossing_v, n_cross, 0)
-        status, n_created, created_u, created_v = _remove_crossings(
+        if n_cross + 4 > created_u.shape[0]:
+            created_u = np.empty(2 * n_cross + 16, dtype=np.int64)
+            created_v = np.empty(2 * n_cross + 16, dtype=np.int64)
+        status, n_created = _remove_crossings(
             points, tri_vertex, twin, edge_mark, vertex_edge, a, stop_vertex,
             crossing_u, crossing_v, n_cross, created_u, created_v,
         )
@@ -350,8 +362,13 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             return points, n_points, tri_vertex, twin, edge_mark, n_tri, new_vertex_segments[:n_new], FAILED_TOPOLOGY
         _mark_edge(twin, edge_mark, e, seg_id)
         # --- 3. restore the Delaunay property around the new edges
-        status, created_u, created_v = _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge,
-                                                         created_u, created_v, n_created)
+        status, left = _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge,
+                                         created_u, created_v, n_created)
+        while status == NEED_ROOM:
+            created_u = _grown_stack(created_u, left)
+            created_v = _grown_stack(created_v, left)
+            status, left = _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge,
+                                             created_u, created_v, left)
         if status != OK:
             return points, n_points, tri_vertex, twin, edge_mark, n_tri, new_vertex_segments[:n_new], status
     return points, n_points, tri_vertex, twin, edge_mark, n_tri, new_vertex_segments[:n_new], OK
@@ -376,19 +393,19 @@ def _crosses(points, a, b, u, v):
     return (ou > 0.0 and ov < 0.0) or (ou < 0.0 and ov > 0.0)
 
 
-@kernel
+@helper
 def _remove_crossings(points, tri_vertex, twin, edge_mark, vertex_edge, a, b,
                       crossing_u, crossing_v, n_cross, created_u, created_v):
     """Flip edges crossing segment (a, b) until none is left (Sloan's loop).
 
     The n_cross crossed edges in crossing_u/crossing_v (room for n_cross + 1) serve as
-    the ring buffer of the loop, which overwrites them. Returns (status, n_created,
-    created_u, created_v): the edges created by the flips that do not cross the
-    segment, for the Delaunay restoration.
+    the ring buffer of the loop, which overwrites them. The edges created by the flips
+    that do not cross the segment go to created_u/created_v (room for n_cross: each
+    crossed edge ends as one of them), for the Delaunay restoration. A helper that never
+    allocates (as a kernel, its dozen array arguments cost two atomic reference-count
+    updates each, per recovered segment). Returns (status, n_created).
     """
     size = n_cross + 1  # the ring never holds more than n_cross entries
-    ring_u = crossing_u
-    ring_v = crossing_v
     head = 0
     count = n_cross
     n_created = 0
@@ -398,14 +415,14 @@ def _remove_crossings(points, tri_vertex, twin, edge_mark, vertex_edge, a, b,
     while count > 0:
         steps += 1
         if steps > max_steps:
-            return FAILED_FLIPS, n_created, created_u, created_v
-        u = ring_u[head]
-        v = ring_v[head]
+            return FAILED_FLIPS, n_created
+        u = crossing_u[head]
+        v = crossing_v[head]
         head = (head + 1) % size
         count -= 1
         e = find_edge(tri_vertex, twin, vertex_edge, u, v)
         if e < 0:
-            return FAILED_TOPOLOGY, n_created, created_u, created_v
+            return FAILED_TOPOLOGY, n_created
         f = twin[e]
         p = tri_vertex[prev_edge(e)]
         w = tri_vertex[prev_edge(f)]
@@ -417,35 +434,34 @@ def _remove_crossings(points, tri_vertex, twin, edge_mark, vertex_edge, a, b,
             flip(tri_vertex, twin, edge_mark, e)
             set_vertex_edges_after_flip(tri_vertex, vertex_edge, e, f)
             if _crosses(points, a, b, p, w):
-                ring_u[tail] = p
-                ring_v[tail] = w
+                crossing_u[tail] = p
+                crossing_v[tail] = w
                 count += 1
             else:
                 if n_created >= created_u.shape[0]:
-                    created_u = _grow_int(created_u, n_created, 0)
-                    created_v = _grow_int(created_v, n_created, 0)
+                    return FAILED_FLIPS, n_created  # more than n_cross: cannot happen
                 created_u[n_created] = p
                 created_v[n_created] = w
                 n_created += 1
         else:
-            ring_u[tail] = u
-            ring_v[tail] = v
+            crossing_u[tail] = u
+            crossing_v[tail] = v
             count += 1
-    return OK, n_created, created_u, created_v
+    return OK, n_created
 
 
-@kernel
-def _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge, queue_u, queue_v, n_queue):
-    """Lawson flips from the n_queue given edges (vertex pairs) until all unconstrained
-    edges are locally Delaunay. queue_u/queue_v serve as the stack (grown when needed:
-    the caller's scratch buffers). Returns (status, queue_u, queue_v)."""
-    su = queue_u
-    sv = queue_v
-    n = n_queue
+@helper
+def _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge, stack_u, stack_v, n):
+    """Lawson flips from the n edges (vertex pairs) on the stack stack_u/stack_v until all
+    unconstrained edges are locally Delaunay. Never allocates: returns (OK, 0) when done,
+    or (NEED_ROOM, n) when a flip's four pushes might not fit; the caller grows the stack
+    (keeping its first n entries) and calls again."""
     while n > 0:
+        if n + 3 > stack_u.shape[0]:
+            return NEED_ROOM, n
         n -= 1
-        u = su[n]
-        v = sv[n]
+        u = stack_u[n]
+        v = stack_v[n]
         e = find_edge(tri_vertex, twin, vertex_edge, u, v)
         if e < 0:
             continue  # flipped away since it was queued
@@ -460,19 +476,16 @@ def _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge, queue_u,
                     points[p, 0], points[p, 1], points[w, 0], points[w, 1]) > 0.0:
             flip(tri_vertex, twin, edge_mark, e)
             set_vertex_edges_after_flip(tri_vertex, vertex_edge, e, f)
-            if n + 4 > su.shape[0]:
-                su = _grow_int(su, su.shape[0], 0)
-                sv = _grow_int(sv, sv.shape[0], 0)
-            su[n] = u
-            sv[n] = w
-            su[n + 1] = w
-            sv[n + 1] = v
-            su[n + 2] = v
-            sv[n + 2] = p
-            su[n + 3] = p
-            sv[n + 3] = u
+            stack_u[n] = u
+            stack_v[n] = w
+            stack_u[n + 1] = w
+            stack_v[n + 1] = v
+            stack_u[n + 2] = v
+            stack_v[n + 2] = p
+            stack_u[n + 3] = p
+            stack_v[n + 3] = u
             n += 4
-    return OK, su, sv
+    return OK, 0
 
 
 @kernel
