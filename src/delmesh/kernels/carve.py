@@ -39,12 +39,13 @@ def initial_states(tri_vertex, n_tri):
     return state
 
 
-@kernel
-def flood(twin, edge_mark, state, seeds, from_state, to_state):
+@helper
+def flood(twin, edge_mark, state, seeds, from_state, to_state, queue):
     """Change ``state`` from ``from_state`` to ``to_state`` for every triangle reachable
-    from ``seeds`` (triangle numbers) without crossing a constrained edge. Returns the
-    number of triangles changed."""
-    queue = np.empty(state.shape[0], dtype=np.int64)
+    from ``seeds`` (triangle numbers) without crossing a constrained edge; queue: scratch
+    with room for every triangle (a helper: carving floods once per hole, and as a kernel
+    each call cost an allocation and reference counting). Returns the number of
+    triangles changed."""
     head = 0
     tail = 0
     for s in seeds:
@@ -362,8 +363,9 @@ def carve_domain(points, tri_vertex, twin, edge_mark, n_tri, holes, regions, kee
     state = initial_states(tri_vertex, n_tri)
     region_attr = np.zeros(n_tri)
     region_area = np.full(n_tri, -1.0)
+    queue = np.empty(n_tri, dtype=np.int64)
     if not keep_hull:
-        flood(twin, edge_mark, state, exterior_seeds(tri_vertex, twin, edge_mark, n_tri), ALIVE, EXTERIOR)
+        flood(twin, edge_mark, state, exterior_seeds(tri_vertex, twin, edge_mark, n_tri), ALIVE, EXTERIOR, queue)
     n_holes = holes.shape[0]
     if not ignore_holes:
         seed = np.empty(1, dtype=np.int64)
@@ -372,7 +374,7 @@ def carve_domain(points, tri_vertex, twin, edge_mark, n_tri, holes, regions, kee
             if code != IN_DOMAIN:
                 return state, region_attr, region_area, code, i
             seed[0] = t
-            flood(twin, edge_mark, state, seed, ALIVE, HOLE)
+            flood(twin, edge_mark, state, seed, ALIVE, HOLE, queue)
     alive = False
     for t in range(n_tri):
         if state[t] == ALIVE:

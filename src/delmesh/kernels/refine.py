@@ -746,13 +746,13 @@ def _after_insertion(points, tri_vertex, twin, edge_mark, state, max_area_of, ve
     it encroaches, for a segment split (p between split_u and split_v, split_u >= 0) the
     two new subsegments if encroached, and the bad triangle retry_bad (>= 0) again if it
     survived. The caller keeps room for degree(p) + ROOM entries. Returns the new n_enc."""
-    n_enc = _examine_star(
+    n_enc, half_u, half_v = _examine_star(
         points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, p,
         sin2, max_area, use_local_area, check_segments, entries, meta, enc, n_enc, lens,
-        size_field, size_box, vertex_segment, seg_ends, corner_angle, n_input)
+        size_field, size_box, vertex_segment, seg_ends, corner_angle, n_input, split_u, split_v)
     if split_u >= 0:
-        for other in (split_u, split_v):
-            h = find_edge(tri_vertex, twin, vertex_edge, p, other)
+        # the two halves of the split subsegment, if encroached (found on the star's walk)
+        for other, h in ((split_u, half_u), (split_v, half_v)):
             if h < 0:
                 continue
             g = twin[h]
@@ -1259,14 +1259,24 @@ def _queue_if_bad(points, tri_vertex, edge_mark, max_area_of, t, sin2, max_area,
 @inlined_helper
 def _examine_star(points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, p,
                   sin2, max_area, use_local_area, check_segments, entries, meta, enc, n_enc, lens,
-                  size_field, size_box, vertex_segment, seg_ends, corner_angle, n_input):
+                  size_field, size_box, vertex_segment, seg_ends, corner_angle, n_input, u, v):
     """Queue the bad triangles around the new vertex p and the subsegments p encroaches.
 
     Never allocates: the caller keeps room (see _star_fits); a push that finds none
-    after all sets meta[Q_OVERFLOW]. Returns the new n_enc."""
+    after all sets meta[Q_OVERFLOW]. Returns the new n_enc and the half-edges p -> u and
+    p -> v met on the way (-1 if not), for the caller's check of a split's two halves
+    (u = v = -1: none; a walk of their own cost a tenth of refinement on face.poly)."""
+    half_u = -1
+    half_v = -1
     start = vertex_edge[p]
     e = start
     for _ in range(tri_vertex.shape[0]):
+        if u >= 0:
+            x = tri_vertex[next_edge(e)]  # e = p -> x
+            if x == u:
+                half_u = e
+            elif x == v:
+                half_v = e
         t = e // 3
         if not is_ghost(tri_vertex, t):
             live = state[t] == LIVE
@@ -1281,4 +1291,4 @@ def _examine_star(points, tri_vertex, twin, edge_mark, state, max_area_of, verte
         e = twin[prev_edge(e)]
         if e == start:
             break
-    return n_enc
+    return n_enc, half_u, half_v
