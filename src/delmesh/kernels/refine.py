@@ -825,6 +825,7 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                 break
         split_u = -1
         split_v = -1
+        split_e = -1  # the half-edge split_u -> split_v when known (else found below)
         retry_bad = -1
         inserted = -1  # the vertex this round inserts (its star is examined at the end)
         if n_enc > 0:
@@ -842,11 +843,13 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
             if check_segments and (code == FOUND_IN or (code == FOUND_ON_EDGE and edge_mark[e] == 0)):
                 held = _encroached_in_holder(points, tri_vertex, twin, edge_mark, code == FOUND_IN, e, px, py, lens)
             if code == BLOCKED:
+                split_e = e
                 split_u = tri_vertex[e]
                 split_v = tri_vertex[next_edge(e)]
                 retry_bad = t
             elif code == FOUND_ON_EDGE and edge_mark[e] != 0:
                 # the Steiner point falls on a subsegment: split that instead
+                split_e = e
                 split_u = tri_vertex[e]
                 split_v = tri_vertex[next_edge(e)]
                 retry_bad = t
@@ -854,6 +857,7 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                 # the point encroaches a subsegment of the triangle(s) holding it: that edge
                 # is surely on its cavity's boundary, so the insertion below would only be
                 # undone; split the subsegment now
+                split_e = held
                 split_u = tri_vertex[held]
                 split_v = tri_vertex[next_edge(held)]
                 retry_bad = t
@@ -904,7 +908,7 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
             continue
         if inserted < 0:
             # --- split the subsegment (split_u, split_v) if it still exists and is allowed
-            e = find_edge(tri_vertex, twin, vertex_edge, split_u, split_v)
+            e = split_e if split_e >= 0 else find_edge(tri_vertex, twin, vertex_edge, split_u, split_v)
             if e < 0 or edge_mark[e] == 0:
                 continue
             f = twin[e]
