@@ -558,6 +558,25 @@ def refine_carved(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark,
     return result + (1.5 * by_area,)
 
 
+@helper
+def _any_below(values, n, bound):
+    """True if one of values[:n] is below bound (without the temporary array of
+    ``(values[:n] < bound).any()``)."""
+    for i in range(n):
+        if values[i] < bound:
+            return True
+    return False
+
+
+@helper
+def _any_other_than(values, n, default):
+    """True if one of values[:n] differs from default."""
+    for i in range(n):
+        if values[i] != default:
+            return True
+    return False
+
+
 @kernel
 def _grown_rows(arr, used, rows):
     """arr with room for ``rows`` rows (the first ``used`` copied, the rest uninitialised)."""
@@ -616,7 +635,7 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     # it is skipped (it reads vertex_segment at random places: 3% of the time on point sets).
     cluster_angle = math.asin(sin_bound)
     cluster_corners = corner_angle
-    if not (corner_angle[:n_input] < cluster_angle).any():
+    if not _any_below(corner_angle, n_input, cluster_angle):
         cluster_corners = corner_angle[:0]
     _set_vertex_edges(tri_vertex, n_tri, vertex_edge)
     # The flip stack (and the undo log at its end) needs 3 slots a triangle: sized for the
@@ -660,8 +679,8 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     # Regional attributes and area bounds are copied to every new triangle; when all are
     # at their defaults (0, -1: the fill of the arrays' headroom) the copies are skipped
     # (the loop gets empty arrays): they read the parent triangle's entries at random.
-    keep_region = (region[:n_tri] != 0.0).any()
-    keep_area = (max_area_of[:n_tri] != -1.0).any()
+    keep_region = _any_other_than(region, n_tri, 0.0)
+    keep_area = _any_other_than(max_area_of, n_tri, -1.0)
     if not keep_area:
         use_local_area = False
     # The loop runs in a helper that never allocates (so it carries no reference counts:
