@@ -775,6 +775,40 @@ def test_counts_match_triangle(name, switches):
     assert abs(steiner - 1) <= 0.15 and abs(cells - 1) <= 0.15, msg
 
 
+# Twenty random points and eighteen random segments among them (one of zero length): 42
+# crossings, several at small angles. The angles at crossings were unknown to
+# refinement (it knew only the input segments' ends as corners), so splits cascaded
+# into them: 59939 triangles at -pcq against Triangle's 3715.
+CROSSING_POINTS = [
+    [0.18486291447293113, 0.1860984780009467], [0.5520937283529084, 0.01397785459812206],
+    [0.25166888676778865, 0.9599205539208453], [0.9609004188056243, 0.3797592669657648],
+    [0.7986256577446876, 0.4389091858929971], [0.196073294706392, 0.3231549239026662],
+    [0.49519647007200895, 0.38464423623101673], [0.41010328589664, 0.12227351655500951],
+    [0.7167070161059461, 0.1954691380720831], [0.7856545256169392, 0.8615567854894625],
+    [0.8783297957648172, 0.775252120384807], [0.9321501692556534, 0.7086059761158781],
+    [0.12800835644843245, 0.25460545252503664], [0.11222611111015313, 0.9853127324252564],
+    [0.17169081526169183, 0.2764528600215981], [0.4189401315747491, 0.12197235423581221],
+    [0.3819238970947868, 0.9173747317427697], [0.8607541248056777, 0.3742157421144442],
+    [0.10745135301136732, 0.9878141608077401], [0.35161812161938255, 0.9058172073485796]]
+CROSSING_SEGMENTS = [[10, 15], [15, 16], [9, 0], [9, 12], [8, 13], [15, 9], [0, 0], [11, 18], [12, 11],
+                     [18, 9], [2, 9], [6, 4], [11, 0], [5, 18], [15, 11], [13, 19], [3, 6], [2, 1]]
+
+
+@pytest.mark.parametrize("switches", ["pcq", "pcq25a0.05"])
+def test_crossing_segments_refine_like_triangle(switches):
+    """Small angles where segments cross are protected like those at segment ends: the
+    mesh stays within 1.5x of Triangle's size (on the same input without its zero-length
+    segment, which crashes Triangle), and the quality bound holds outside small angles."""
+    src = {"vertices": np.array(CROSSING_POINTS), "segments": np.array(CROSSING_SEGMENTS)}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the zero-length segment
+        grid = delmesh.triangulate(src, switches)
+    kept = np.array([s for s in CROSSING_SEGMENTS if s[0] != s[1]], dtype=np.int32)
+    ref = triangle.triangulate({"vertices": src["vertices"], "segments": kept}, switches + "Q")
+    assert len(grid.cells) <= 1.5 * len(ref["triangles"]), (len(grid.cells), len(ref["triangles"]))
+    assert len(constrained_delaunay_offenders(grid)) == 0
+
+
 # ---------------------------------------------------------------------------
 # termination on pathological inputs
 # ---------------------------------------------------------------------------

@@ -93,10 +93,6 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
         seg_markers[i] = segment_markers[seg_index[i]]
     if keep_hull:
         hull = constrain_hull(tv, tw, mk, n_tri, segs.shape[0] + 1)
-        grown = np.empty((segs.shape[0] + hull.shape[0], 2), dtype=np.int64)
-        grown[: segs.shape[0]] = segs
-        grown[segs.shape[0]:] = hull
-        segs = grown
         seg_markers = np.concatenate((seg_markers, np.zeros(hull.shape[0], dtype=np.int64)))
     points_xy = points_all[:n_points]
     state, region_attr, region_area, code, which = carve_domain(
@@ -128,7 +124,7 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
     if refine_wanted:
         (points_all, attrs, n_points, tv, tw, mk, n_tri, live, region_attr, region_area, n_steiner,
          refine_status, demand) = refine_carved(
-            points_all, attrs, n_points, n, tv, tw, mk, n_tri, state, region_attr, region_area, segs,
+            points_all, attrs, n_points, tv, tw, mk, n_tri, state, region_attr, region_area,
             min_angle, max_area, use_local_area, max_steiner, no_steiner, conforming, size_field, size_box,
             progress)
         info[INFO_STEINER] = n_steiner

@@ -62,6 +62,12 @@ MAX_TRIANGLES = (2**31 - 1) // 3 - 1
 
 LIVE = 1
 SHELL_CORNER = math.radians(60.0)  # split on concentric shells next to corners below this
+# Without encroachment checks (area bounds alone), a Steiner point that sees a subsegment
+# of its triangle at 150 degrees or more (its diametral lens of cos(60 degrees)) splits
+# that subsegment instead: inserted, a point on or next to a segment left slivers whose
+# circumcentres lay beyond the segment, and the splits that followed halved it towards
+# the point until rounding made them coincide (zero-area triangles in -u rounds).
+FLAT_LENS = 0.5
 
 
 @helper
@@ -507,32 +513,41 @@ def _set_vertex_edges(tri_vertex, n_tri, vertex_edge):
 
 
 @kernel
-def refine_carved(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri, carve_state,
-                  region, max_area_of, segments, min_angle, max_area, use_local_area, max_steiner,
+def refine_carved(points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, carve_state,
+                  region, max_area_of, min_angle, max_area, use_local_area, max_steiner,
                   no_steiner, conforming, size_field, size_box, progress):
     """Refine a carved CDT: what refine needs prepared, then refine, in one call.
 
-    As refine, except: carve_state (n_tri,) int64 carving's states (ALIVE = 1 = LIVE);
-    region, max_area_of (n_tri,) float64; segments (s, 2) int64 the endpoints of segment
-    id i + 1; no budget (a generous safety limit on Steiner points is derived here from
-    the area bounds: the triangles they imply x8, plus 200 per vertex for grading towards
-    small features). The corner angles are computed from the segments, and the arrays are
-    resized up front for the mesh the area and angle bounds lead one to expect (growth
-    by doubling copies everything). Returns refine's results and, last, the number of
+    As refine, except: no n_input (every vertex before refinement counts as one, the
+    crossings of segments too); carve_state (n_tri,) int64 carving's states (ALIVE = 1 =
+    LIVE); region, max_area_of (n_tri,) float64; no seg_ends and corner angles (computed
+    here from the constrained edges, see _number_subsegments); no budget (a generous
+    safety limit on Steiner points is derived here from the area bounds: the triangles
+    they imply x8, plus 200 per vertex for grading towards small features). The arrays
+    are resized up front for the mesh the area and angle bounds lead one to expect
+    (growth by doubling copies everything). Returns refine's results and, last, the number of
     triangles the area bounds ask for; status TOO_MANY_TRIANGLES (nothing refined) if
     that is more than the arrays can index.
     """
     n_all = points.shape[0]
-    seg_ends = np.zeros((segments.shape[0] + 1, 2), dtype=np.int64)
-    seg_ends[1:] = segments
+    # Refinement works on subsegments: every constrained edge gets an id of its own, with
+    # its endpoints in seg_ends, so that the vertices where segments cross (and input
+    # vertices on a segment) are corners like segment ends. Concentric shells and the
+    # segment-cluster rule then protect a small angle at a crossing too; with the input
+    # segments' ids its angle was unknown, and splits cascaded into it (16x Triangle's
+    # triangles on a random set of crossing segments at -q). The ids go back at the end.
+    pieces, source = _number_subsegments(tri_vertex, twin, edge_mark, n_tri)
+    seg_ends = np.zeros((pieces.shape[0] + 1, 2), dtype=np.int64)
+    seg_ends[1:] = pieces
     # (the angles are compared with SHELL_CORNER and with the bound itself)
-    corner_angle = corner_angles(points, segments, n_input, tri_vertex, n_tri, carve_state,
+    corner_angle = corner_angles(points, pieces, n_points, tri_vertex, n_tri, carve_state,
                                  min(math.pi, max(SHELL_CORNER, math.radians(min_angle))))
     field_min = -1.0
     if size_field.size:
         field_min = max(size_field.min(), 1e-300)
     by_area = area_demand(points, tri_vertex, n_tri, carve_state, max_area_of, max_area, use_local_area, field_min)
     if 1.5 * by_area > MAX_TRIANGLES:
+        _restore_segment_ids(edge_mark, n_tri, source)
         return (points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, np.zeros(0, dtype=np.int8), region,
                 max_area_of, 0, TOO_MANY_TRIANGLES, 1.5 * by_area)
     budget = int(min(8 * by_area + 200 * (n_all + 1000), MAX_TRIANGLES))
@@ -552,10 +567,43 @@ def refine_carved(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark,
         live[t] = carve_state[t] == LIVE
     region = _grown_filled(region, n_tri, capacity_t, 0.0)
     max_area_of = _grown_filled(max_area_of, n_tri, capacity_t, -1.0)
-    result = refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri, live, region,
+    # (the vertices before refinement, crossings included, are the corners: n_points)
+    result = refine(points, attrs, n_points, n_points, tri_vertex, twin, edge_mark, n_tri, live, region,
                     max_area_of, seg_ends, corner_angle, min_angle, max_area, use_local_area, max_steiner,
                     no_steiner, conforming, budget, size_field, size_box, progress)
+    _restore_segment_ids(result[5], result[6], source)
     return result + (1.5 * by_area,)
+
+
+@kernel
+def _number_subsegments(tri_vertex, twin, edge_mark, n_tri):
+    """Give each constrained edge (both half-edges) its own id 1, 2, ... in edge_mark.
+    Returns its endpoints (k, 2) int64 (row i: id i + 1) and its former id (k,) int64."""
+    count = 0
+    for e in range(3 * n_tri):
+        if edge_mark[e] != 0 and e < twin[e]:
+            count += 1
+    pieces = np.empty((count, 2), dtype=np.int64)
+    source = np.empty(count, dtype=np.int64)
+    k = 0
+    for e in range(3 * n_tri):
+        f = twin[e]
+        if edge_mark[e] != 0 and e < f:
+            pieces[k, 0] = tri_vertex[e]
+            pieces[k, 1] = tri_vertex[next_edge(e)]
+            source[k] = edge_mark[e]
+            k += 1
+            edge_mark[e] = k
+            edge_mark[f] = k
+    return pieces, source
+
+
+@helper
+def _restore_segment_ids(edge_mark, n_tri, source):
+    """Undo _number_subsegments: each constrained half-edge gets its segment's id back."""
+    for e in range(3 * n_tri):
+        if edge_mark[e] != 0:
+            edge_mark[e] = source[edge_mark[e] - 1]
 
 
 @helper
@@ -859,8 +907,10 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
             px, py = steiner_point(points, a, b, c, off if has_quality else 0.0)
             code, e = _walk_to(points, tri_vertex, twin, edge_mark, t, px, py)
             held = -1
-            if check_segments and (code == FOUND_IN or (code == FOUND_ON_EDGE and edge_mark[e] == 0)):
-                held = _encroached_in_holder(points, tri_vertex, twin, edge_mark, code == FOUND_IN, e, px, py, lens)
+            if (check_segments or no_steiner == 0) and (
+                    code == FOUND_IN or (code == FOUND_ON_EDGE and edge_mark[e] == 0)):
+                held = _encroached_in_holder(points, tri_vertex, twin, edge_mark, code == FOUND_IN, e, px, py,
+                                             lens if check_segments else FLAT_LENS)
             if code == BLOCKED:
                 split_e = e
                 split_u = tri_vertex[e]
