@@ -23,8 +23,11 @@ from .errors import InvalidInputError, OptionsError
 from .grid import Grid
 from .options import Options
 from .pslg import HELPER_MARKER, PSLG, Refinement, constrained_delaunay
+from .kernels import pipeline as _pipeline
 from .kernels.inputs import all_finite
-from .triangulation import DuplicatePointsWarning, triangulate_points, validate_points
+from .kernels.sort import hilbert_levels
+from .triangulation import (DuplicatePointsWarning, check_triangulable, raise_for_delaunay_status,
+                            validate_points)
 
 
 @dataclass
@@ -395,24 +398,17 @@ def _warn_duplicates(n_dup: int, duplicate_of: np.ndarray | None = None) -> None
 
 def _run_points(data: PSLG, options: Options, report: Report) -> MeshArrays:
     t1 = time.perf_counter()
-    tri = triangulate_points(data.points, warn_duplicates=False)  # (reported below, with where)
+    pts = data.points
+    check_triangulable(pts)
+    status, cells, neighbors, bfaces, markers, duplicate_of, n_duplicates = _pipeline.mesh_points(
+        pts, hilbert_levels(len(pts)), data.point_markers)
+    raise_for_delaunay_status(status, pts)
     report.timings["Delaunay triangulation"] = time.perf_counter() - t1
-    n_duplicates = tri.n_duplicates
-    _warn_duplicates(n_duplicates, tri.duplicate_of)
+    _warn_duplicates(n_duplicates, duplicate_of)
     report.counts["duplicate vertices"] = n_duplicates
-    hull = tri.hull
-    bfaces = np.empty((len(hull), 2), dtype=np.int64)  # hull edges (hull[i], hull[i + 1])
-    bfaces[:, 0] = hull
-    bfaces[:-1, 1] = hull[1:]
-    bfaces[-1, 1] = hull[0]
-    # Triangle's rule: boundary vertices with marker 0 get marker 1; others keep theirs.
-    markers = data.point_markers.copy()
-    hull_markers = markers[hull]
-    markers[hull] = np.where(hull_markers == 0, 1, hull_markers)
-    used = tri.duplicate_of < 0
     # copies: the result's arrays are handed out as they are, and these may be the caller's
-    return _finish(options, data.points.copy(), tri.triangles, tri.neighbors, bfaces,
-                   np.ones(len(bfaces), np.int64), markers, data.point_attributes.copy(), used, None)
+    return _finish(options, pts.copy(), cells, neighbors, bfaces, np.ones(len(bfaces), np.int64), markers,
+                   data.point_attributes.copy(), duplicate_of < 0, None)
 
 
 # The CLI installs a callback here to show refinement progress (off with -Q).

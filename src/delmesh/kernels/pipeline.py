@@ -1,4 +1,6 @@
-"""The PSLG pipeline in one kernel call: CDT, carving, refinement, extraction.
+"""The pipelines in one kernel call each: for a PSLG, CDT, carving, refinement,
+extraction (mesh_pslg); for a point set, Delaunay triangulation and extraction
+(mesh_points).
 
 On small inputs (tens of vertices) the calls into compiled code and the numpy steps
 between the stages cost as much as the work itself: boxing a dozen arrays out of one
@@ -14,7 +16,8 @@ import numpy as np
 from ._config import kernel
 from .carve import ALIVE, HOLE, IN_DOMAIN, carve_domain, constrain_hull, locate_seeds
 from .constrain import OK, triangulate_pslg
-from .extract import extract_mesh
+from .delaunay import triangulate_in_hilbert_order
+from .extract import extract_mesh, hull_cycle, number_kept_triangles, triangles_and_neighbors
 from .inputs import in_exact_range
 from .refine import DONE, STEINER_LIMIT, refine_carved
 from .sort import hilbert_levels
@@ -197,3 +200,47 @@ def _release_segments(edge_mark, n_tri, seg_index, released_segments):
     for e in range(3 * n_tri):
         if edge_mark[e] > 0 and released[edge_mark[e]]:
             edge_mark[e] = 0
+
+
+@kernel
+def mesh_points(points, levels, point_markers):
+    """Delaunay triangulation of (n, 2) float64 points (finite, n >= 3, in the exact
+    range), sorted along the Hilbert curve ``levels`` deep, with Triangle's boundary
+    markers: point_markers (n,) int64, a hull vertex with marker 0 gets 1.
+
+    Returns (status (triangulate_sorted's: 0, or 1 if fewer than three distinct points
+    or all collinear, 2 if point location failed), triangles (m, 3) int64, neighbors
+    (m, 3) int64, hull faces (h, 2) int64 counterclockwise from the smallest hull vertex,
+    markers (n,) int64, duplicate_of (n,) int64 (the point each exact duplicate repeats,
+    else -1), the number of duplicates), in the caller's numbering. One call instead of
+    five: on small inputs the calls cost more than the work.
+    """
+    n = points.shape[0]
+    order, _, tv, tw, mk, n_tri, dup_internal, status = triangulate_in_hilbert_order(points, levels)
+    duplicate_of = np.full(n, -1, dtype=np.int64)
+    markers = point_markers.copy()
+    if status != 0:
+        empty = np.zeros((0, 3), dtype=np.int64)
+        return status, empty, empty, np.zeros((0, 2), dtype=np.int64), markers, duplicate_of, 0
+    n_duplicates = 0
+    for i in range(n):
+        d = dup_internal[i]
+        if d >= 0:
+            duplicate_of[order[i]] = order[d]
+            n_duplicates += 1
+    new_id, m = number_kept_triangles(tv, n_tri, np.ones(n_tri, dtype=np.bool_))
+    triangles, neighbors = triangles_and_neighbors(tv, tw, new_id, m, order)
+    cycle = hull_cycle(tv, tw, n_tri, n)
+    h = cycle.shape[0]
+    first = 0
+    for i in range(h):
+        if order[cycle[i]] < order[cycle[first]]:
+            first = i
+    bfaces = np.empty((h, 2), dtype=np.int64)
+    for i in range(h):
+        a = order[cycle[(first + i) % h]]
+        bfaces[i, 0] = a
+        bfaces[i, 1] = order[cycle[(first + i + 1) % h]]
+        if markers[a] == 0:
+            markers[a] = 1
+    return status, triangles, neighbors, bfaces, markers, duplicate_of, n_duplicates
