@@ -56,6 +56,26 @@ def run_qhull(pts):
 METHODS = {"delmesh": run_delmesh, "triangle": run_triangle, "qhull": run_qhull}
 
 
+def small_inputs_table() -> None:
+    """Small point sets through the whole call (PyPI triangle's API), alternating call by
+    call (see _pairs.py): here the Python around the kernels counts as much as they do."""
+    from _pairs import alternate
+
+    import triangle
+
+    from delmesh.compat import triangle as compat
+
+    rng = np.random.default_rng(5)
+    compat.triangulate({"vertices": rng.random((10, 2))}, "Q")  # loads the kernel (JIT cache)
+    print(f"{'small input, switch Q':<22}{'delmesh us':>11}{'triangle us':>12}{'ratio':>8}")
+    for n in (3, 100, 1000):
+        d = {"vertices": rng.random((n, 2))}
+        ours, theirs, ratios, _, _ = alternate(lambda: compat.triangulate(d, "Q"),
+                                               lambda: triangle.triangulate(d, "Q"), 3)
+        print(f"{f'{n} points':<22}{1e6 * statistics.median(ours):>11.1f}{1e6 * statistics.median(theirs):>12.1f}"
+              f"{statistics.median(ratios):>7.2f}x")
+
+
 def timing_table(quick: bool, repeats: int) -> None:
     small = np.random.default_rng(0).random((100, 2))
     for f in METHODS.values():
@@ -134,6 +154,7 @@ def main() -> None:
     parser.add_argument("--no-memory", action="store_true")
     args = parser.parse_args()
     timing_table(args.quick, 3 if args.quick else args.repeats)
+    small_inputs_table()
     if not args.no_memory:
         peak_memory(100_000 if args.quick else 1_000_000)
     jit_times()
