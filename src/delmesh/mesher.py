@@ -546,11 +546,15 @@ def _run_pslg(data: PSLG, options: Options, report: Report, refinement: Refineme
     with_attributes = data.cell_seeds is not None and not np.isnan(data.cell_seeds[:, 2]).all()
     regions = res.triangle_region if len(data.regions) or with_attributes else None
     return _finish(options, res.points, res.triangles, res.neighbors, res.bfaces, res.bface_markers,
-                   res.point_markers, res.point_attributes, res.used, regions)
+                   res.point_markers, res.point_attributes, None, regions)
 
 
 def _finish(options, points, cells, neighbors, bfaces, bface_regions, markers, attrs, used, regions) -> MeshArrays:
-    """The finished mesh: -j drops unused vertices (renumbering), -A adds the region attribute."""
+    """The finished mesh: -j drops unused vertices (renumbering), -A adds the region
+    attribute. used: (n,) bool, a vertex of some cell (None: derived here, for -j)."""
+    if options.jettison_unused and used is None:
+        used = np.zeros(len(points), dtype=bool)
+        used[cells.ravel()] = True
     if options.jettison_unused and not used.all():
         new_number = np.cumsum(used) - 1
         points, attrs, markers = points[used], attrs[used], markers[used]

@@ -98,7 +98,6 @@ class MeshResult(NamedTuple):
     point_markers: np.ndarray  # (N,) int64
     point_attributes: np.ndarray  # (N, na) float64
     n_duplicates: int
-    used: np.ndarray  # (N,) bool: vertex of some triangle
     n_steiner: int = 0  # vertices added by refinement
     steiner_limit_reached: bool = False
 
@@ -214,7 +213,7 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     released = pslg.released_segments if pslg.released_segments is not None else _NO_ROWS
     # (the PSLG's arrays have exact dtypes and C layout, see PSLG: any other combination
     # would compile the kernel again)
-    (info, demand, triangles, neighbors, out_region, bfaces, bface_markers, used, out_points, markers,
+    (info, demand, triangles, neighbors, out_region, bfaces, bface_markers, out_points, markers,
      attrs) = _run_with_progress(_pipeline.mesh_pslg, progress, (
         pts, pslg.segments, pslg.segment_markers, pslg.point_markers, pslg.point_attributes, pslg.holes,
         pslg.regions, bool(convex_hull), bool(ignore_holes), seeds, released, refinement is not None,
@@ -235,7 +234,7 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
         bfaces, bface_markers = bfaces[~helper], bface_markers[~helper]
         markers[markers == HELPER_MARKER] = 0
     return MeshResult(out_points, triangles, neighbors, out_region, bfaces, bface_markers, markers, attrs,
-                      info[_pipeline.INFO_DUPLICATES], used, info[_pipeline.INFO_STEINER],
+                      info[_pipeline.INFO_DUPLICATES], info[_pipeline.INFO_STEINER],
                       info[_pipeline.INFO_REFINE_STATUS] == _refine.STEINER_LIMIT)
 
 

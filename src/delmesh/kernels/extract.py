@@ -176,8 +176,8 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
     numbering (the vertices past n added by the mesher).
 
     Returns triangles (m, 3) int64, neighbors (m, 3) int64, triangle regions (m,)
-    float64, bfaces (k, 2) int64 and their markers (k,) int64 (see boundary_faces), used
-    (n_points,) bool (vertex of some triangle), and in output numbering the points
+    float64, bfaces (k, 2) int64 and their markers (k,) int64 (see boundary_faces), and
+    in output numbering the points
     (n_points, 2), their markers (n_points,) int64 and attributes (n_points, na).
     """
     n = order.shape[0]
@@ -194,10 +194,6 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
     point_markers[:n] = input_markers
     bfaces, markers = boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker_of_id,
                                      point_markers)
-    used = np.zeros(n_points, dtype=np.bool_)
-    for i in range(m):
-        for k in range(3):
-            used[triangles[i, k]] = True
     out_points = np.empty((n_points, 2))
     out_points[:n] = input_points
     out_points[n:] = points[n:n_points]
@@ -207,4 +203,4 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
         v = order[i] if i < n else i
         for k in range(na):
             out_attributes[v, k] = attributes[i, k]
-    return triangles, neighbors, out_region, bfaces, markers, used, out_points, point_markers, out_attributes
+    return triangles, neighbors, out_region, bfaces, markers, out_points, point_markers, out_attributes

@@ -66,7 +66,7 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
     Returns (info (N_INFO,) int64 (INFO_* fields; INFO_STAGE FINISHED, or the stage that
     stopped), demand (float: triangles the area bounds ask for), then extract_mesh's
     results: triangles (m, 3), neighbors (m, 3), region attribute per triangle (m,)
-    float64, bfaces (b, 2), bface markers (b,), used (N,) bool, points (N, 2), point
+    float64, bfaces (b, 2), bface markers (b,), points (N, 2), point
     markers (N,), point attributes (N, na)), all empty if a stage stopped.
     """
     n = points.shape[0]
@@ -157,7 +157,7 @@ def _nothing(na):
     empty3 = np.zeros((0, 3), dtype=np.int64)
     empty2 = np.zeros((0, 2), dtype=np.int64)
     empty = np.zeros(0, dtype=np.int64)
-    return (empty3, empty3, np.zeros(0), empty2, empty, np.zeros(0, dtype=np.bool_), np.zeros((0, 2)), empty,
+    return (empty3, empty3, np.zeros(0), empty2, empty, np.zeros((0, 2)), empty,
             np.zeros((0, na)))
 
 
