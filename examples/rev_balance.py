@@ -39,24 +39,14 @@ GEOMETRY = dict(
 )
 
 
-def mesh() -> tuple[Grid, bool]:
-    """The grid and whether it has the hole (False: the tensor-grid fallback)."""
-    try:
-        grid = delmesh.triangulate(GEOMETRY, "pqaAD")
-    except delmesh.NotYetImplementedError as exc:
-        print(f"falling back to a tensor grid without the hole: {exc}")
-        x = np.linspace(0.0, 2.0, 81)
-        y = np.linspace(0.0, 1.0, 41)
-        g = Grid.tensor(x, y)   # bface regions 1..4 = south, east, north, west, as above
-        c = g.points[g.cells].mean(axis=1)
-        grid = Grid(points=g.points, cells=g.cells, bfaces=g.bfaces, bface_regions=g.bface_regions,
-                    cell_regions=np.where(c[:, 0] < 1.0, 1, 2))
-        return grid, False
+def mesh() -> Grid:
+    """The boundary-conforming Delaunay grid of the two materials around the hole."""
+    grid = delmesh.triangulate(GEOMETRY, "pqaAD")
     # the regional attribute (-A) is the material; take it from the cell regions or attributes
     if len(np.unique(grid.cell_regions)) < 2 and grid.cell_attributes.shape[1]:
         grid = Grid(points=grid.points, cells=grid.cells, bfaces=grid.bfaces, bface_regions=grid.bface_regions,
                     cell_regions=np.rint(grid.cell_attributes[:, 0]).astype(np.int64))
-    return grid, True
+    return grid
 
 
 def main(argv=None):
@@ -64,13 +54,12 @@ def main(argv=None):
     ap.add_argument("--out", default="rev_balance.png", help="the picture to write (PNG)")
     args = ap.parse_args(argv)
 
-    grid, with_hole = mesh()
+    grid = mesh()
     geom = fvm.geometry_factors(grid)
     print(f"{grid}; domain area {geom.node_volumes.sum():.6f}; "
           f"negative edge factors: {len(geom.negative_edges)}")
-    bc = {SOUTH: fvm.Neumann(0.0), NORTH: fvm.Neumann(0.0), WEST: fvm.Dirichlet(1.0), EAST: fvm.Dirichlet(0.0)}
-    if with_hole:
-        bc[HOLE] = fvm.Neumann(0.5)
+    bc = {SOUTH: fvm.Neumann(0.0), NORTH: fvm.Neumann(0.0), WEST: fvm.Dirichlet(1.0), EAST: fvm.Dirichlet(0.0),
+          HOLE: fvm.Neumann(0.5)}
     # the interface between the materials is an interior boundary face region: no condition
 
     stats = {}
@@ -103,7 +92,7 @@ def main(argv=None):
             ax.plot(*grid.points[[a, b]].T, color="r", linewidth=1.0)
     ax.axvline(1.0, color="r", linewidth=0.8, linestyle="--")
     ax.set_aspect("equal")
-    ax.set_title(f"steady state u (delta = {DELTA[1]} | {DELTA[2]})" + ("" if with_hole else ", fallback grid"))
+    ax.set_title(f"steady state u (delta = {DELTA[1]} | {DELTA[2]})")
     fig.colorbar(cf, ax=ax, shrink=0.8)
     mass = np.array([fvm.integrate(grid, s) for s in sols])
     ax2.semilogx(times[1:], mass[1:], label="total mass")
