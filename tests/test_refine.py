@@ -809,6 +809,35 @@ def test_crossing_segments_refine_like_triangle(switches):
     assert len(constrained_delaunay_offenders(grid)) == 0
 
 
+# 29 points on the 1/16 grid and 48 segments among them: several segments pass through
+# one point, where a crossing computed in floating point landed 1e-16 from a vertex (a
+# feature no refinement resolves: the Steiner budget ran out).
+GRID_POINTS = [[14, 11], [7, 11], [12, 8], [1, 0], [3, 4], [15, 11], [10, 9], [13, 9], [16, 15], [4, 10],
+               [10, 16], [11, 15], [7, 11], [1, 6], [6, 15], [6, 12], [2, 7], [7, 4], [5, 0], [10, 16],
+               [5, 5], [3, 15], [15, 3], [14, 10], [7, 13], [11, 12], [4, 3], [14, 2], [12, 7]]
+GRID_SEGMENTS = [[3, 19], [15, 14], [5, 27], [12, 22], [26, 25], [25, 0], [5, 18], [11, 2], [24, 8], [28, 27],
+                 [5, 21], [3, 21], [17, 12], [23, 25], [19, 18], [0, 21], [26, 3], [21, 0], [1, 24], [2, 13],
+                 [27, 21], [0, 15], [16, 9], [27, 4], [27, 25], [26, 6], [14, 0], [8, 11], [22, 15], [0, 22],
+                 [26, 4], [18, 15], [24, 8], [2, 2], [20, 22], [4, 12], [8, 21], [0, 10], [23, 28], [8, 7],
+                 [0, 6], [21, 22], [9, 16], [3, 5], [10, 13], [19, 17], [4, 16], [11, 0]]
+
+
+def test_concurrent_segments_on_a_grid_refine():
+    """A crossing that lands (in exact arithmetic) on a vertex is that vertex: refinement
+    then finishes, with no vertex within rounding of another."""
+    src = {"vertices": np.array(GRID_POINTS) / 16.0, "segments": np.array(GRID_SEGMENTS)}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # duplicate points, repeated and zero-length segments
+        plain = delmesh.triangulate(src, "pc")
+        grid = delmesh.triangulate(src, "pcq")
+    p = np.unique(plain.points, axis=0)  # (the input repeats some points)
+    gaps = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
+    np.fill_diagonal(gaps, np.inf)
+    assert gaps.min() > 1e-6  # input vertices and crossings lie on the 1/16 grid's rationals
+    assert len(constrained_delaunay_offenders(grid)) == 0
+    assert grid.n_points < 50 * plain.n_points
+
+
 # ---------------------------------------------------------------------------
 # termination on pathological inputs
 # ---------------------------------------------------------------------------

@@ -282,10 +282,14 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             p = n_points
             # The rounded crossing must lie strictly inside the quadrilateral u, d, v, c
             # for the split to be valid; if rounding put it on or beyond an edge of the
-            # quadrilateral, route the segment through the nearer endpoint instead.
+            # quadrilateral, route the segment through the nearer endpoint instead. So too
+            # if it lies within rounding of u or v: three segments through one point meet
+            # there in exact arithmetic, and a second vertex 1e-16 away from the first
+            # was a feature no refinement can resolve (its budget ran out).
             valid = (
                 _orient(points, c, u, p) > 0.0 and _orient(points, v, c, p) > 0.0
                 and (d < 0 or (_orient(points, d, v, p) > 0.0 and _orient(points, u, d, p) > 0.0))
+                and not _within_rounding(points, p, u, v)
             )
             pending = _grow_pending(pending, n_pending + 1)
             if not valid:
@@ -381,6 +385,19 @@ def _grow_pending(pending, n_pending):
     bigger = np.empty((2 * pending.shape[0] + 16, 3), dtype=np.int64)
     bigger[:n_pending] = pending[:n_pending]
     return bigger
+
+
+SNAP = 1e-12  # a crossing this close to an end of the crossed edge (relative to its length) is that end
+
+
+@helper
+def _within_rounding(points, p, u, v):
+    """True if point p lies within SNAP times the length of edge (u, v) of u or of v."""
+    length2 = (points[v, 0] - points[u, 0]) ** 2 + (points[v, 1] - points[u, 1]) ** 2
+    limit2 = SNAP * SNAP * length2
+    du2 = (points[p, 0] - points[u, 0]) ** 2 + (points[p, 1] - points[u, 1]) ** 2
+    dv2 = (points[p, 0] - points[v, 0]) ** 2 + (points[p, 1] - points[v, 1]) ** 2
+    return du2 <= limit2 or dv2 <= limit2
 
 
 @helper
