@@ -822,10 +822,25 @@ GRID_SEGMENTS = [[3, 19], [15, 14], [5, 27], [12, 22], [26, 25], [25, 0], [5, 18
                  [0, 6], [21, 22], [9, 16], [3, 5], [10, 13], [19, 17], [4, 16], [11, 0]]
 
 
-def test_concurrent_segments_on_a_grid_refine():
-    """A crossing that lands (in exact arithmetic) on a vertex is that vertex: refinement
-    then finishes, with no vertex within rounding of another."""
-    src = {"vertices": np.array(GRID_POINTS) / 16.0, "segments": np.array(GRID_SEGMENTS)}
+# Another such input: here a piece from a rounded crossing passed a vertex that lies on
+# its segment 1e-16 off (the piece's end is rounded), so it counts as on the piece.
+GRID_POINTS_2 = [[4, 9], [2, 6], [6, 13], [3, 9], [14, 5], [6, 16], [1, 5], [10, 1], [12, 3], [14, 16], [2, 1],
+                 [10, 1], [3, 1], [4, 13], [11, 1], [3, 13], [10, 9], [12, 12], [1, 7], [2, 14], [11, 10],
+                 [13, 11], [6, 1], [8, 14], [0, 15], [8, 7], [9, 16], [13, 15], [12, 0], [16, 11], [4, 2],
+                 [10, 5], [13, 15], [10, 15]]
+GRID_SEGMENTS_2 = [[29, 1], [13, 15], [22, 7], [24, 5], [26, 33], [17, 2], [20, 20], [21, 29], [4, 16], [27, 7],
+                   [0, 26], [2, 22], [18, 19], [14, 9], [1, 31], [18, 16], [2, 17], [4, 31], [25, 16], [3, 9],
+                   [20, 30], [4, 19], [6, 28], [27, 18], [33, 26], [29, 21], [20, 8], [16, 1], [16, 7], [7, 21],
+                   [28, 13], [29, 20], [8, 21], [21, 33], [10, 15], [22, 21], [8, 9], [16, 22], [19, 2],
+                   [26, 11], [8, 12]]
+
+
+@pytest.mark.parametrize("points, segments", [(GRID_POINTS, GRID_SEGMENTS), (GRID_POINTS_2, GRID_SEGMENTS_2)])
+def test_concurrent_segments_on_a_grid_refine(points, segments):
+    """A crossing that lands (in exact arithmetic) on a vertex is that vertex, and a
+    vertex within rounding of a piece is on it: refinement then finishes, with no vertex
+    within rounding of another."""
+    src = {"vertices": np.array(points) / 16.0, "segments": np.array(segments)}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # duplicate points, repeated and zero-length segments
         plain = delmesh.triangulate(src, "pc")

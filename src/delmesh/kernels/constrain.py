@@ -202,6 +202,8 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
         if e >= 0:
             _mark_edge(twin, edge_mark, e, seg_id)
             continue
+        # orient(a, b, w) of a vertex w within SNAP * |ab| of the line through a and b
+        near_line = SNAP * ((points[b, 0] - points[a, 0]) ** 2 + (points[b, 1] - points[a, 1]) ** 2)
         # --- 1. find the first crossed edge: the wedge at a that holds direction a->b
         start = vertex_edge[a]
         if start < 0:
@@ -214,13 +216,13 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             y = tri_vertex[prev_edge(e)]
             if x >= 0:
                 ox = _orient(points, a, b, x)
-                if ox == 0.0:
+                if abs(ox) <= near_line:
                     # x on the line ab; on the segment if it lies on b's side of a
                     dot = (points[x, 0] - points[a, 0]) * (points[b, 0] - points[a, 0]) + (
                         points[x, 1] - points[a, 1]
                     ) * (points[b, 1] - points[a, 1])
-                    if dot > 0.0:
-                        on_segment = x
+                    if 0.0 < dot < (points[b, 0] - points[a, 0]) ** 2 + (points[b, 1] - points[a, 1]) ** 2:
+                        on_segment = x  # (before b: within rounding of the line, x may not be on it)
                         break
                 elif y >= 0 and ox < 0.0 and _orient(points, a, b, y) > 0.0:
                     first = next_edge(e)  # x -> y, crossed from right to left
@@ -261,7 +263,10 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             if w < 0:  # left the hull: impossible for a segment between two vertices
                 return points, n_points, tri_vertex, twin, edge_mark, n_tri, new_vertex_segments[:n_new], FAILED_TOPOLOGY
             ow = _orient(points, a, b, w)
-            if ow == 0.0:
+            # (within rounding of the line counts as on it: an end of a piece may be a
+            # rounded crossing, so a vertex on the true segment lies 1e-16 off the piece,
+            # and an edge passing it that closely is a feature refinement cannot resolve)
+            if abs(ow) <= near_line:
                 stop_vertex = w  # w lies on the segment: recover (a, w) now, (w, b) later
                 break
             cur = prev_edge(f) if ow < 0.0 else next_edge(f)
