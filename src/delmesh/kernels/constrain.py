@@ -216,15 +216,10 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             y = tri_vertex[prev_edge(e)]
             if x >= 0:
                 ox = _orient(points, a, b, x)
-                if abs(ox) <= near_line:
-                    # x on the line ab; on the segment if it lies on b's side of a
-                    dot = (points[x, 0] - points[a, 0]) * (points[b, 0] - points[a, 0]) + (
-                        points[x, 1] - points[a, 1]
-                    ) * (points[b, 1] - points[a, 1])
-                    if 0.0 < dot < (points[b, 0] - points[a, 0]) ** 2 + (points[b, 1] - points[a, 1]) ** 2:
-                        on_segment = x  # (before b: within rounding of the line, x may not be on it)
-                        break
-                elif y >= 0 and ox < 0.0 and _orient(points, a, b, y) > 0.0:
+                if abs(ox) <= near_line and _between(points, a, b, x):
+                    on_segment = x  # x on the segment (or within rounding of it)
+                    break
+                if y >= 0 and ox < 0.0 and _orient(points, a, b, y) > 0.0:
                     first = next_edge(e)  # x -> y, crossed from right to left
                     break
             e = twin[prev_edge(e)]
@@ -266,7 +261,7 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             # (within rounding of the line counts as on it: an end of a piece may be a
             # rounded crossing, so a vertex on the true segment lies 1e-16 off the piece,
             # and an edge passing it that closely is a feature refinement cannot resolve)
-            if abs(ow) <= near_line:
+            if ow == 0.0 or (abs(ow) <= near_line and _between(points, a, b, w)):
                 stop_vertex = w  # w lies on the segment: recover (a, w) now, (w, b) later
                 break
             cur = prev_edge(f) if ow < 0.0 else next_edge(f)
@@ -393,6 +388,15 @@ def _grow_pending(pending, n_pending):
 
 
 SNAP = 1e-12  # a crossing this close to an end of the crossed edge (relative to its length) is that end
+
+
+@helper
+def _between(points, a, b, x):
+    """True if x projects strictly between a and b onto the line through them."""
+    dx = points[b, 0] - points[a, 0]
+    dy = points[b, 1] - points[a, 1]
+    dot = (points[x, 0] - points[a, 0]) * dx + (points[x, 1] - points[a, 1]) * dy
+    return 0.0 < dot < dx * dx + dy * dy
 
 
 @helper
