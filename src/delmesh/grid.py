@@ -150,9 +150,7 @@ class Grid:
     @cached_property
     def cell_areas(self) -> np.ndarray:
         """(m,) float64 signed areas (positive for counterclockwise cells)."""
-        p = self.points
-        a, b, c = p[self.cells[:, 0]], p[self.cells[:, 1]], p[self.cells[:, 2]]
-        area = 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+        area = signed_areas(self.points, self.cells)
         area.setflags(write=False)
         return area
 
@@ -245,3 +243,10 @@ def edge_table(cells: np.ndarray, neighbors: np.ndarray, bfaces: np.ndarray, bfa
         hit = key_b[order][pos] == key_e
         markers[hit] = bface_regions[order][pos[hit]]
     return edges, markers
+
+
+def signed_areas(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """(m,) float64 signed areas of the (m, 3) int64 cells of (n, 2) float64 points
+    (positive for counterclockwise cells)."""
+    a, b, c = points[cells[:, 0]], points[cells[:, 1]], points[cells[:, 2]]
+    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))

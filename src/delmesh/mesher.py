@@ -20,7 +20,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .errors import InvalidInputError, OptionsError
-from .grid import Grid
+from .grid import Grid, signed_areas
 from .options import Options
 from .pslg import HELPER_MARKER, PSLG, Refinement, constrained_delaunay
 from .kernels import pipeline as _pipeline
@@ -496,8 +496,7 @@ def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report, u
     per-triangle areas), until none is flagged."""
     for rounds in range(MAX_USER_ROUNDS):
         p = mesh.points[mesh.cells]
-        area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-                            - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0]))
+        area = np.abs(signed_areas(mesh.points, mesh.cells))
         flags = np.asarray(unsuitable(p[:, 0], p[:, 1], p[:, 2], area))
         if flags.shape != area.shape:
             try:  # a scalar test: call it per triangle

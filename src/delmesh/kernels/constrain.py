@@ -134,14 +134,6 @@ def _grow_points(points, n_points):
 
 
 @kernel
-def _grown_stack(arr, n_used):
-    """A copy of arr twice as large (plus 16) with its first n_used entries."""
-    bigger = np.empty(2 * arr.shape[0] + 16, dtype=arr.dtype)
-    bigger[:n_used] = arr[:n_used]
-    return bigger
-
-
-@kernel
 def _grow_int(arr, n_used, fill):
     if n_used < arr.shape[0]:
         return arr
@@ -368,9 +360,9 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
         # --- 3. restore the Delaunay property around the new edges
         status, left = _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge,
                                          created_u, created_v, n_created)
-        while status == NEED_ROOM:
-            created_u = _grown_stack(created_u, left)
-            created_v = _grown_stack(created_v, left)
+        while status == NEED_ROOM:  # (a full array: _grow_int doubles it)
+            created_u = _grow_int(created_u, created_u.shape[0], 0)
+            created_v = _grow_int(created_v, created_v.shape[0], 0)
             status, left = _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge,
                                              created_u, created_v, left)
         if status != OK:

@@ -651,13 +651,14 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     """Refine a carved CDT in place (arrays may be replaced when they grow).
 
     points (cap, 2) float64 with n_points used (internal numbering; the first n_input are
-    input vertices); attrs (cap, na) float64 vertex attributes (interpolated linearly for
-    new vertices); tri_vertex/twin/edge_mark: half-edge arrays with n_tri triangles;
-    state (n_tri,) int8 (1 = live); region (n_tri,) float64; max_area_of (n_tri,)
-    float64 (<= 0: none); seg_ends (s + 1, 2) int64 endpoints of segment id (row 0
-    unused); corner_angle (n_input,) float64: smallest angle (radians) between two segments
-    at each input vertex (inf: fewer than two, or none narrower than both the bound and
-    60 degrees); min_angle degrees (0: no quality test); max_area global (<= 0: none);
+    the vertices before refinement, the corners of the subsegments); attrs (cap, na)
+    float64 vertex attributes (interpolated linearly for new vertices);
+    tri_vertex/twin/edge_mark: half-edge arrays with n_tri triangles; state (n_tri,) int8
+    (1 = live); region (n_tri,) float64; max_area_of (n_tri,) float64 (<= 0: none);
+    seg_ends (s + 1, 2) int64 endpoints of segment id (row 0 unused); corner_angle
+    (n_input,) float64: smallest angle (radians) between two subsegments at each of
+    those vertices (inf: fewer than two, or none narrower than both the bound and 60
+    degrees); min_angle degrees (0: no quality test); max_area global (<= 0: none);
     use_local_area: honour max_area_of; max_steiner (< 0: none); no_steiner 0/1/2
     (-Y: no splits of boundary segments / -YY: of any segment); conforming 0/1/2 (1, -D:
     split every encroached subsegment even without -q; 2, -s: split every subsegment that
@@ -993,8 +994,7 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
             if no_steiner == 2 or (no_steiner == 1 and on_boundary):
                 continue
             seg_id = edge_mark[e]
-            px, py = _segment_split_point(points, split_u, split_v, seg_ends[seg_id, 0], seg_ends[seg_id, 1],
-                                          corner_angle, n_input)
+            px, py = _segment_split_point(points, split_u, split_v, corner_angle, n_input)
             p = n_points
             points[p, 0] = px
             points[p, 1] = py
@@ -1053,7 +1053,7 @@ def _strictly_between(points, u, v, p):
 
 
 @helper
-def _segment_split_point(points, u, v, seg_a, seg_b, corner_angle, n_input):
+def _segment_split_point(points, u, v, corner_angle, n_input):
     """Midpoint of (u, v), or the concentric-shell point next to a shared input vertex."""
     ux = points[u, 0]
     uy = points[u, 1]
