@@ -22,7 +22,7 @@ import numpy as np
 from .errors import InvalidInputError, OptionsError
 from .grid import Grid, signed_areas
 from .options import Options
-from .pslg import HELPER_MARKER, PSLG, Refinement, constrained_delaunay
+from .pslg import HELPER_MARKER, PSLG, Refinement, constrained_delaunay, exact, make_pslg
 from .kernels import pipeline as _pipeline
 from .kernels.inputs import all_finite
 from .kernels.sort import hilbert_levels
@@ -110,14 +110,24 @@ def read_input(source) -> PSLG:
     if isinstance(source, dict):
         if "vertices" not in source:
             raise InvalidInputError("input dict needs a 'vertices' entry")
-        pts = validate_points(source["vertices"], "vertices")
+        # (the common input of small runs: absent entries are shared empty arrays, and
+        # the PSLG is built from exact arrays as they are, see PSLG)
+        pts = exact(validate_points(source["vertices"], "vertices"), _F64)
         n = len(pts)
-        attrs = _column_block(source.get("vertex_attributes"), n, "vertex_attributes", np.float64)
+        attrs = source.get("vertex_attributes")
+        attrs = (np.zeros((n, 0)) if attrs is None
+                 else exact(_column_block(attrs, n, "vertex_attributes", np.float64), _F64))
         markers = _marker_column(source.get("vertex_markers"), n, "vertex_markers")
-        segments = _index_block(source.get("segments"), "segments", 2)
-        seg_markers = _marker_column(source.get("segment_markers"), len(segments), "segment_markers")
-        holes = _float_rows(source.get("holes"), "holes", 2)
-        regions = _float_rows(source.get("regions"), "regions", 4)
+        segments = source.get("segments")
+        if segments is None:
+            segments, seg_markers = _NO_SEGMENTS, _NO_MARKERS
+        else:
+            segments = exact(_index_block(segments, "segments", 2), _I64)
+            seg_markers = _marker_column(source.get("segment_markers"), len(segments), "segment_markers")
+        holes = source.get("holes")
+        holes = _NO_HOLES if holes is None else exact(_float_rows(holes, "holes", 2), _F64)
+        regions = source.get("regions")
+        regions = _NO_REGIONS if regions is None else exact(_float_rows(regions, "regions", 4), _F64)
         return PSLG(pts, markers, attrs, segments, seg_markers, holes, regions)
     # (the dict is the common case: tested first, before the imports the others need)
     from .io import triangle_files as tf
@@ -133,7 +143,7 @@ def read_input(source) -> PSLG:
             raise InvalidInputError(f"{source}: no such file")
         if path.suffix == ".poly":
             p = tf.read_poly(path)
-            return PSLG(
+            return make_pslg(
                 points=p.points,
                 point_markers=_markers(p.point_markers, len(p.points)),
                 point_attributes=p.point_attributes,
@@ -147,7 +157,7 @@ def read_input(source) -> PSLG:
     from .geometry import Geometry
 
     if isinstance(source, Geometry):
-        return PSLG(
+        return make_pslg(
             points=source.points, point_markers=source.point_markers, point_attributes=source.point_attributes,
             segments=source.segments, segment_markers=source.segment_markers, holes=source.holes,
             regions=source.regions,
@@ -156,8 +166,18 @@ def read_input(source) -> PSLG:
     return _points_only(pts, np.zeros((len(pts), 0)), np.zeros(len(pts), np.int64))
 
 
+_F64 = np.dtype(np.float64)
+_I64 = np.dtype(np.int64)
+
+# Absent PSLG entries (shared: nothing can be written into an empty array).
+_NO_SEGMENTS = np.zeros((0, 2), np.int64)
+_NO_MARKERS = np.zeros(0, np.int64)
+_NO_HOLES = np.zeros((0, 2))
+_NO_REGIONS = np.zeros((0, 4))
+
+
 def _points_only(points, attributes, markers) -> PSLG:
-    return PSLG(points, markers, attributes, np.zeros((0, 2), np.int64), np.zeros(0, np.int64),
+    return make_pslg(points, markers, attributes, np.zeros((0, 2), np.int64), np.zeros(0, np.int64),
                 np.zeros((0, 2)), np.zeros((0, 4)))
 
 
@@ -168,9 +188,7 @@ def _markers(markers, n: int, default: int = 0) -> np.ndarray:
 
 
 def _index_block(value, name: str, width: int) -> np.ndarray:
-    """(k, width) int64 indices from an array-like (int32, int64, lists); empty if None."""
-    if value is None:
-        return np.zeros((0, width), np.int64)
+    """(k, width) int64 indices from an array-like (int32, int64, lists)."""
     arr = np.asarray(value)
     if arr.size == 0:
         return np.zeros((0, width), np.int64)
@@ -183,9 +201,7 @@ def _index_block(value, name: str, width: int) -> np.ndarray:
 
 
 def _float_rows(value, name: str, width: int) -> np.ndarray:
-    """(r, width) float64 rows; (r, 3) regions get max_area -1 (none); empty if None."""
-    if value is None:
-        return np.zeros((0, width))
+    """(r, width) float64 rows; (r, 3) regions get max_area -1 (none)."""
     arr = np.asarray(value, dtype=np.float64)
     if arr.size == 0:
         return np.zeros((0, width))
@@ -333,7 +349,7 @@ def read_mesh_input(source, options: Options) -> PSLG:
     released = len(segments) + kept.sum() + np.arange(releasable.sum())
     centroids = points[triangles].mean(axis=1)
     seeds = np.column_stack([centroids, attr_col, area_col])
-    return PSLG(points, markers, pattrs, all_segments.astype(np.int64), all_markers, holes, np.zeros((0, 4)),
+    return make_pslg(points, markers, pattrs, all_segments.astype(np.int64), all_markers, holes, np.zeros((0, 4)),
                 cell_seeds=seeds, released_segments=released.astype(np.int64))
 
 
@@ -525,8 +541,8 @@ def _run_pslg(data: PSLG, options: Options, report: Report, refinement: Refineme
     t1 = time.perf_counter()
     if not options.pslg:
         # a point set: mesh its convex hull, whose edges act as segments (Triangle's rule)
-        data = PSLG(data.points, data.point_markers, data.point_attributes, np.zeros((0, 2), np.int64),
-                    np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros((0, 4)))
+        data = PSLG(data.points, data.point_markers, data.point_attributes, _NO_SEGMENTS, _NO_MARKERS,
+                    _NO_HOLES, _NO_REGIONS)
     res = constrained_delaunay(data, convex_hull=options.convex_hull or not options.pslg,
                                ignore_holes=options.ignore_holes, refinement=refinement,
                                progress=PROGRESS.get("callback"))

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -31,17 +30,18 @@ class SegmentWarning(UserWarning):
     """Segments were dropped or merged (zero length, repeated, or through a duplicate point)."""
 
 
-@dataclass
-class PSLG:
+class PSLG(NamedTuple):
     """A planar straight line graph, ready for meshing.
 
     points (n, 2) float64; point_markers (n,) int64; point_attributes (n, na) float64;
     segments (k, 2) int64; segment_markers (k,) int64; holes (h, 2) float64;
     regions (r, 4) float64 rows [x, y, attribute, max_area] (max_area <= 0: none).
     Hole and region coordinates are finite (every producer checks them). Every array
-    C-contiguous with exactly these dtypes: the pipeline kernel takes them
-    as they are (another dtype, layout or a read-only array would compile it again;
-    __post_init__ converts what its producers did not).
+    writable and C-contiguous with exactly these dtypes: the pipeline kernel takes them
+    as they are (another dtype, layout or a read-only array would compile it again).
+    Build it with make_pslg, which converts what is not so; the tuple itself is for
+    producers whose arrays are exact already (the dict reader: a NamedTuple, because
+    on small inputs the dataclass with its conversions cost a microsecond a run).
     """
 
     points: np.ndarray
@@ -56,25 +56,21 @@ class PSLG:
     cell_seeds: np.ndarray | None = None
     released_segments: np.ndarray | None = None
 
-    def __post_init__(self) -> None:
-        self.points = _exact(self.points, _F64)
-        self.point_markers = _exact(self.point_markers, _I64)
-        self.point_attributes = _exact(self.point_attributes, _F64)
-        self.segments = _exact(self.segments, _I64)
-        self.segment_markers = _exact(self.segment_markers, _I64)
-        self.holes = _exact(self.holes, _F64)
-        self.regions = _exact(self.regions, _F64)
-        if self.cell_seeds is not None:
-            self.cell_seeds = _exact(self.cell_seeds, _F64)
-        if self.released_segments is not None:
-            self.released_segments = _exact(self.released_segments, _I64)
+
+def make_pslg(points, point_markers, point_attributes, segments, segment_markers, holes, regions,
+              cell_seeds=None, released_segments=None) -> PSLG:
+    """A PSLG of these arrays (see PSLG), each converted to its exact dtype and layout."""
+    return PSLG(exact(points, _F64), exact(point_markers, _I64), exact(point_attributes, _F64),
+                exact(segments, _I64), exact(segment_markers, _I64), exact(holes, _F64),
+                exact(regions, _F64), None if cell_seeds is None else exact(cell_seeds, _F64),
+                None if released_segments is None else exact(released_segments, _I64))
 
 
 _F64 = np.dtype(np.float64)
 _I64 = np.dtype(np.int64)
 
 
-def _exact(a: np.ndarray, dtype: np.dtype) -> np.ndarray:
+def exact(a: np.ndarray, dtype: np.dtype) -> np.ndarray:
     """a as a writable C-contiguous array of dtype (a itself if it is one already)."""
     if a.dtype is dtype:
         flags = a.flags
