@@ -805,7 +805,7 @@ def _degree(tri_vertex, twin, vertex_edge, p):
     return count
 
 
-@helper
+@inlined_helper
 def _after_insertion(points, tri_vertex, twin, edge_mark, state, max_area_of, vertex_edge, vertex_segment,
                      entries, meta, enc, n_enc, p, split_u, split_v, retry_bad, sin2, max_area,
                      use_local_area, check_segments, lens, size_field, size_box, seg_ends, corner_angle,
@@ -847,7 +847,7 @@ def _push_encroached(enc, n_enc, meta, u, v):
     return n_enc + 1
 
 
-@helper
+@inlined_helper
 def _star_fits(tri_vertex, twin, vertex_edge, p, entries, meta, enc, n_enc):
     """True if the queues have room for everything _after_insertion may push for p."""
     room = min(_queue_room(entries, meta), enc.shape[0] - n_enc)
@@ -1013,8 +1013,9 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
             n_tri += 2
             legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge, False)
             inserted = p
-        # queue what the new vertex changed (one call site, a plain call: an inlined copy
-        # of _after_insertion saved 3 us of 51 on face.poly for 17 s more first-run compile)
+        # queue what the new vertex changed (inlined, as are the splits and the room check
+        # above: the calls passed a dozen arrays each, 4 us of face.poly's 44 in the kernel,
+        # for a few seconds more first-run compilation)
         if not _star_fits(tri_vertex, twin, vertex_edge, inserted, entries, meta, enc, n_enc):
             _save_pending(counters, inserted, split_u, split_v, retry_bad)
             status = NEED_ROOM
@@ -1039,7 +1040,7 @@ def _save_pending(counters, p, split_u, split_v, retry_bad):
     counters[C_PENDING_RETRY] = retry_bad
 
 
-@helper
+@inlined_helper
 def _strictly_between(points, u, v, p):
     """True if the split point p (constructed on the edge u-v, so on its line up to
     rounding) projects strictly inside the edge and differs from both endpoints."""
@@ -1052,7 +1053,7 @@ def _strictly_between(points, u, v, p):
     return du > 0.0 and dv > 0.0 and not same_u and not same_v
 
 
-@helper
+@inlined_helper
 def _segment_split_point(points, u, v, corner_angle, n_input):
     """Midpoint of (u, v), or the concentric-shell point next to a shared input vertex."""
     ux = points[u, 0]
@@ -1121,7 +1122,7 @@ def _insert_point(tri_vertex, twin, edge_mark, state, region, max_area_of, verte
         vertex_edge[c] = 3 * (n_tri + 1)  # c -> a
 
 
-@helper
+@inlined_helper
 def _split_point(tri_vertex, twin, edge_mark, state, region, max_area_of, vertex_edge, e, p, n_tri, stack):
     """split_edge plus per-triangle data and vertex_edge upkeep; fills the flip stack."""
     f = twin[e]
