@@ -152,15 +152,39 @@ class Refinement(NamedTuple):
 _QUIET_FLAGS = np.zeros(2, dtype=np.int64)
 
 
+def _goal_arguments(refinement: Refinement | None) -> tuple:
+    """mesh_pslg's arguments refine_wanted ... size_box for these goals, with the types
+    of its one compiled signature. (Kept per Refinement object, which mesher keeps per
+    Options: converting them cost half a microsecond of a 60 us run on small inputs.
+    Not with a size field: those are made per run, and each holds its sampled field.)"""
+    known = _GOAL_ARGUMENTS.get(id(refinement))
+    if known is not None and known[0] is refinement:
+        return known[1]
+    r = refinement if refinement is not None else _NO_REFINEMENT
+    if r.size_field is not None:
+        return _goal_tuple(r, True)
+    args = _goal_tuple(r, refinement is not None)
+    if len(_GOAL_ARGUMENTS) > 256:
+        _GOAL_ARGUMENTS.clear()
+    _GOAL_ARGUMENTS[id(refinement)] = (refinement, args)
+    return args
+
+
+def _goal_tuple(r: Refinement, wanted: bool) -> tuple:
+    return (wanted, float(r.min_angle), float(r.max_area), bool(r.region_areas),
+            int(r.max_steiner), int(r.no_steiner), 1 if r.conforming else (2 if r.segment_splitting else 0),
+            r.size_field if r.size_field is not None else _NO_FIELD,
+            r.size_box if r.size_box is not None else _NO_BOX)
+
+
+_GOAL_ARGUMENTS: dict[int, tuple] = {}
+
+
 def _run_with_progress(kernel, progress, args):
-    """Run the pipeline kernel (it takes a flags array last); with a progress callback,
-    in a worker thread (the kernel releases the GIL) while this thread reports the
-    Steiner count every half second and turns Ctrl-C into a request the kernel honours
-    (during refinement). Returns the kernel's result."""
-    if progress is None:
-        # (nobody reads the count, and only the worker below is ever asked to stop: the
-        # runs without a callback can share one array)
-        return kernel(*args, _QUIET_FLAGS)
+    """Run the pipeline kernel (it takes a flags array last) in a worker thread (the
+    kernel releases the GIL) while this thread reports the Steiner count every half
+    second and turns Ctrl-C into a request the kernel honours (during refinement).
+    Returns the kernel's result."""
     flags = np.zeros(2, dtype=np.int64)
     import threading
 
@@ -204,19 +228,19 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     n = len(pts)
     if n < 3:
         check_triangulable(pts)  # raises
-    r = refinement if refinement is not None else _NO_REFINEMENT
     seeds = pslg.cell_seeds if pslg.cell_seeds is not None else _NO_SEEDS
     released = pslg.released_segments if pslg.released_segments is not None else _NO_ROWS
     # (the PSLG's arrays have exact dtypes and C layout, see PSLG: any other combination
     # would compile the kernel again)
-    (info, demand, triangles, neighbors, out_region, bfaces, bface_markers, out_points, markers,
-     attrs) = _run_with_progress(_pipeline.mesh_pslg, progress, (
-        pts, pslg.segments, pslg.segment_markers, pslg.point_markers, pslg.point_attributes, pslg.holes,
-        pslg.regions, bool(convex_hull), bool(ignore_holes), seeds, released, refinement is not None,
-        float(r.min_angle), float(r.max_area), bool(r.region_areas), int(r.max_steiner), int(r.no_steiner), 1 if r.conforming else (2 if r.segment_splitting else 0),
-        r.size_field if r.size_field is not None else _NO_FIELD,
-        r.size_box if r.size_box is not None else _NO_BOX,
-    ))
+    args = (pts, pslg.segments, pslg.segment_markers, pslg.point_markers, pslg.point_attributes, pslg.holes,
+            pslg.regions, bool(convex_hull), bool(ignore_holes), seeds, released) + _goal_arguments(refinement)
+    if progress is None:
+        # (nobody reads the count, and only a worker is ever asked to stop: the runs
+        # without a callback share one flags array)
+        result = _pipeline.mesh_pslg(*args, _QUIET_FLAGS)
+    else:
+        result = _run_with_progress(_pipeline.mesh_pslg, progress, args)
+    info, demand, triangles, neighbors, out_region, bfaces, bface_markers, out_points, markers, attrs = result
     info = info.tolist()  # (Python ints: cheaper to read one by one)
     stage = info[_pipeline.INFO_STAGE]
     # the segments dropped are known once segment recovery ran: say so even if a later
