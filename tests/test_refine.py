@@ -835,8 +835,22 @@ GRID_SEGMENTS_2 = [[29, 1], [13, 15], [22, 7], [24, 5], [26, 33], [17, 2], [20, 
                    [26, 11], [8, 12]]
 
 
-@pytest.mark.parametrize("points, segments", [(GRID_POINTS, GRID_SEGMENTS), (GRID_POINTS_2, GRID_SEGMENTS_2)])
-def test_concurrent_segments_on_a_grid_refine(points, segments):
+# A third: two segments pass through the vertex [8, 6]; the first one's piece from a
+# rounded crossing passed it 1e-16 off, and the walk along it crossed the edge that ends
+# at the vertex, so the second segment then crossed the first 1e-16 from the vertex
+# (at -pcq30 that ran out of the Steiner budget; PyPI triangle crashes on it at -pcq).
+GRID_POINTS_3 = [[8, 3], [5, 14], [7, 2], [11, 6], [8, 6], [2, 12], [9, 16], [0, 9], [7, 7], [12, 4], [6, 2],
+                 [9, 7], [1, 4], [6, 9], [1, 10], [13, 5], [1, 2], [12, 9], [2, 3], [13, 11], [11, 2], [16, 4],
+                 [6, 4], [15, 10], [9, 7], [11, 7], [7, 2], [13, 1], [15, 15], [8, 3], [3, 2]]
+GRID_SEGMENTS_3 = [[16, 21], [10, 11], [0, 30], [1, 10], [21, 10], [25, 20], [28, 27], [23, 16], [19, 3],
+                   [11, 5], [19, 22], [20, 23], [8, 30], [1, 17], [21, 24], [4, 20], [25, 17], [4, 25], [15, 6],
+                   [15, 4], [13, 9]]
+
+
+@pytest.mark.parametrize("switches", ["pcq", "pcq30"])
+@pytest.mark.parametrize("points, segments", [(GRID_POINTS, GRID_SEGMENTS), (GRID_POINTS_2, GRID_SEGMENTS_2),
+                                              (GRID_POINTS_3, GRID_SEGMENTS_3)])
+def test_concurrent_segments_on_a_grid_refine(points, segments, switches):
     """A crossing that lands (in exact arithmetic) on a vertex is that vertex, and a
     vertex within rounding of a piece is on it: refinement then finishes, with no vertex
     within rounding of another."""
@@ -844,7 +858,7 @@ def test_concurrent_segments_on_a_grid_refine(points, segments):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # duplicate points, repeated and zero-length segments
         plain = delmesh.triangulate(src, "pc")
-        grid = delmesh.triangulate(src, "pcq")
+        grid = delmesh.triangulate(src, switches)
     p = np.unique(plain.points, axis=0)  # (the input repeats some points)
     gaps = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
     np.fill_diagonal(gaps, np.inf)

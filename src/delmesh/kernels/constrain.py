@@ -211,9 +211,20 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
                 if abs(ox) <= near_line and _between(points, a, b, x):
                     on_segment = x  # x on the segment (or within rounding of it)
                     break
-                if y >= 0 and ox < 0.0 and _orient(points, a, b, y) > 0.0:
-                    first = next_edge(e)  # x -> y, crossed from right to left
-                    break
+                if y >= 0 and ox < 0.0:
+                    oy = _orient(points, a, b, y)
+                    if oy > 0.0:
+                        # x -> y crossed from right to left, unless y is (within rounding)
+                        # on the segment: then the piece passes through y, and crossing
+                        # the edge x -> y next to it made a vertex 1e-16 from y when
+                        # another segment through y was recovered later (a feature
+                        # refinement cannot resolve: it split towards y until the budget
+                        # ran out)
+                        if oy <= near_line and _between(points, a, b, y):
+                            on_segment = y
+                        else:
+                            first = next_edge(e)
+                        break
             e = twin[prev_edge(e)]
             if e == start:
                 break
