@@ -536,9 +536,11 @@ def refine_carved(points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, c
     # segment-cluster rule then protect a small angle at a crossing too; with the input
     # segments' ids its angle was unknown, and splits cascaded into it (16x Triangle's
     # triangles on a random set of crossing segments at -q). The ids go back at the end.
-    seg_ends, source = _number_subsegments(tri_vertex, twin, edge_mark, n_tri)
+    pieces, source = _number_subsegments(tri_vertex, twin, edge_mark, n_tri)
+    seg_ends = np.zeros((pieces.shape[0] + 1, 2), dtype=np.int64)
+    seg_ends[1:] = pieces
     # (the angles are compared with SHELL_CORNER and with the bound itself)
-    corner_angle = corner_angles(points, seg_ends[1:], n_points, tri_vertex, n_tri, carve_state,
+    corner_angle = corner_angles(points, pieces, n_points, tri_vertex, n_tri, carve_state,
                                  min(math.pi, max(SHELL_CORNER, math.radians(min_angle))))
     field_min = -1.0
     if size_field.size:
@@ -576,26 +578,24 @@ def refine_carved(points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, c
 @kernel
 def _number_subsegments(tri_vertex, twin, edge_mark, n_tri):
     """Give each constrained edge (both half-edges) its own id 1, 2, ... in edge_mark.
-    Returns the ids' endpoints (k + 1, 2) int64 (row i: id i; row 0 unused, zeros) and
-    their former ids (k,) int64 (entry i: id i + 1)."""
+    Returns its endpoints (k, 2) int64 (row i: id i + 1) and its former id (k,) int64."""
     count = 0
     for e in range(3 * n_tri):
         if edge_mark[e] != 0 and e < twin[e]:
             count += 1
-    seg_ends = np.empty((count + 1, 2), dtype=np.int64)
-    seg_ends[0] = 0
+    pieces = np.empty((count, 2), dtype=np.int64)
     source = np.empty(count, dtype=np.int64)
     k = 0
     for e in range(3 * n_tri):
         f = twin[e]
         if edge_mark[e] != 0 and e < f:
+            pieces[k, 0] = tri_vertex[e]
+            pieces[k, 1] = tri_vertex[next_edge(e)]
             source[k] = edge_mark[e]
             k += 1
-            seg_ends[k, 0] = tri_vertex[e]
-            seg_ends[k, 1] = tri_vertex[next_edge(e)]
             edge_mark[e] = k
             edge_mark[f] = k
-    return seg_ends, source
+    return pieces, source
 
 
 @helper
