@@ -366,16 +366,19 @@ def run(source, options: Options, *, size=None, unsuitable=None) -> tuple[Grid, 
     return arrays.grid(), report
 
 
-def mesh(source, options: Options, *, size=None, unsuitable=None) -> tuple[MeshArrays, Report]:
-    """As run, but the mesh as fresh arrays (no Grid)."""
-    report = Report()
+def mesh(source, options: Options, *, size=None, unsuitable=None,
+         with_report: bool = True) -> tuple[MeshArrays, Report | None]:
+    """As run, but the mesh as fresh arrays (no Grid); without with_report, no Report
+    (None: the stage timings and counts cost a microsecond, noticeable on small inputs)."""
+    report = Report() if with_report else None
     t0 = time.perf_counter()
     if options.refine:
         data = read_mesh_input(source, options)
         options = options.replace(pslg=True)
     else:
         data = read_input(source)
-    report.timings["input"] = time.perf_counter() - t0
+    if report is not None:
+        report.timings["input"] = time.perf_counter() - t0
     if options.user_test and unsuitable is None:
         raise OptionsError("-u needs a test: pass unsuitable=callable (Python API) to triangulate")
     refinement = _refinement(options, size, data.points)
@@ -385,18 +388,20 @@ def mesh(source, options: Options, *, size=None, unsuitable=None) -> tuple[MeshA
             arrays = _refine_until_suitable(arrays, options, report, unsuitable, size)
     else:
         arrays = _run_points(data, options, report)
-    report.timings["total"] = time.perf_counter() - t0
-    counts = report.counts
-    counts["input vertices"] = len(data.points)
-    counts["output vertices"] = len(arrays.points)
-    counts["triangles"] = len(arrays.cells)
-    counts["boundary faces"] = len(arrays.bfaces)
+    if report is not None:
+        report.timings["total"] = time.perf_counter() - t0
+        counts = report.counts
+        counts["input vertices"] = len(data.points)
+        counts["output vertices"] = len(arrays.points)
+        counts["triangles"] = len(arrays.cells)
+        counts["boundary faces"] = len(arrays.bfaces)
     if options.check_consistency:
         from .checks import delaunay_offenders
 
         copies = MeshArrays(*(None if a is None else a.copy() for a in arrays))
         bad = delaunay_offenders(copies.grid()) if not options.pslg else np.zeros((0, 2))
-        counts["non-Delaunay edges (check -C)"] = len(bad)
+        if report is not None:
+            report.counts["non-Delaunay edges (check -C)"] = len(bad)
         if len(bad):
             raise RuntimeError(f"consistency check failed: {len(bad)} non-Delaunay edges")
     return arrays, report
@@ -412,16 +417,17 @@ def _warn_duplicates(n_dup: int, duplicate_of: np.ndarray | None = None) -> None
     warnings.warn(f"{n_dup} duplicate vertex(es) ignored{where}", DuplicatePointsWarning, stacklevel=4)
 
 
-def _run_points(data: PSLG, options: Options, report: Report) -> MeshArrays:
+def _run_points(data: PSLG, options: Options, report: Report | None) -> MeshArrays:
     t1 = time.perf_counter()
     pts = data.points
     check_triangulable(pts)
     status, cells, neighbors, bfaces, markers, duplicate_of, n_duplicates = _pipeline.mesh_points(
         pts, hilbert_levels(len(pts)), data.point_markers)
     raise_for_delaunay_status(status, pts)
-    report.timings["Delaunay triangulation"] = time.perf_counter() - t1
     _warn_duplicates(n_duplicates, duplicate_of)
-    report.counts["duplicate vertices"] = n_duplicates
+    if report is not None:
+        report.timings["Delaunay triangulation"] = time.perf_counter() - t1
+        report.counts["duplicate vertices"] = n_duplicates
     # copies: the result's arrays are handed out as they are, and these may be the caller's
     return _finish(options, pts.copy(), cells, neighbors, bfaces, np.ones(len(bfaces), np.int64), markers,
                    data.point_attributes.copy(), duplicate_of < 0, None)
@@ -507,7 +513,8 @@ def _goals(options: Options, size, points) -> Refinement | None:
 MAX_USER_ROUNDS = 60  # halvings of the area bound for -u; 2**-60 of a triangle is below rounding
 
 
-def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report, unsuitable, size) -> MeshArrays:
+def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report | None, unsuitable,
+                           size) -> MeshArrays:
     """-u: refine the triangles the user's test flags, round by round (-r with halved
     per-triangle areas), until none is flagged."""
     for rounds in range(MAX_USER_ROUNDS):
@@ -520,7 +527,8 @@ def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report, u
             except Exception as exc:
                 raise InvalidInputError(f"the unsuitable test failed: {exc}") from exc
         flags = flags.astype(bool)
-        report.counts["triangles flagged by -u, round %d" % (rounds + 1)] = int(flags.sum())
+        if report is not None:
+            report.counts["triangles flagged by -u, round %d" % (rounds + 1)] = int(flags.sum())
         if not flags.any():
             return mesh
         areas = np.where(flags, area / 2.0, -1.0)
@@ -537,7 +545,7 @@ def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report, u
     return mesh
 
 
-def _run_pslg(data: PSLG, options: Options, report: Report, refinement: Refinement | None) -> MeshArrays:
+def _run_pslg(data: PSLG, options: Options, report: Report | None, refinement: Refinement | None) -> MeshArrays:
     t1 = time.perf_counter()
     if not options.pslg:
         # a point set: mesh its convex hull, whose edges act as segments (Triangle's rule)
@@ -546,18 +554,19 @@ def _run_pslg(data: PSLG, options: Options, report: Report, refinement: Refineme
     res = constrained_delaunay(data, convex_hull=options.convex_hull or not options.pslg,
                                ignore_holes=options.ignore_holes, refinement=refinement,
                                progress=PROGRESS.get("callback"))
-    counts = report.counts
-    if refinement is not None:
-        report.timings["constrained Delaunay + carving + refinement"] = time.perf_counter() - t1
-        counts["Steiner points"] = res.n_steiner
-        if res.steiner_limit_reached:
-            warnings.warn(f"the Steiner point limit -S{options.max_steiner} was reached; the mesh may "
-                          "not meet the quality and area bounds", RefinementWarning, stacklevel=4)
-    else:
-        report.timings["constrained Delaunay + carving"] = time.perf_counter() - t1
+    if report is not None:
+        counts = report.counts
+        if refinement is not None:
+            report.timings["constrained Delaunay + carving + refinement"] = time.perf_counter() - t1
+            counts["Steiner points"] = res.n_steiner
+        else:
+            report.timings["constrained Delaunay + carving"] = time.perf_counter() - t1
+        counts["duplicate vertices"] = res.n_duplicates
+        counts["vertices added at segment crossings"] = len(res.points) - len(data.points)
+    if res.steiner_limit_reached:
+        warnings.warn(f"the Steiner point limit -S{options.max_steiner} was reached; the mesh may "
+                      "not meet the quality and area bounds", RefinementWarning, stacklevel=4)
     _warn_duplicates(res.n_duplicates)
-    counts["duplicate vertices"] = res.n_duplicates
-    counts["vertices added at segment crossings"] = len(res.points) - len(data.points)
     with_attributes = data.cell_seeds is not None and not np.isnan(data.cell_seeds[:, 2]).all()
     regions = res.triangle_region if len(data.regions) or with_attributes else None
     return _finish(options, res.points, res.triangles, res.neighbors, res.bfaces, res.bface_markers,

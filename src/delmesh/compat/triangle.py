@@ -40,7 +40,7 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
     # PyPI triangle runs in memory: the switches that suppress an output file leave the
     # matching keys out of the result, as PyPI triangle does: N the vertex keys, E the
     # triangle keys, P the .poly keys (segments, holes, regions).
-    mesh, _ = mesher.mesh(tri, options)  # (fresh arrays, handed out as they are)
+    mesh, _ = mesher.mesh(tri, options, with_report=False)  # (fresh arrays, handed out as they are)
     points, cells = mesh.points, mesh.cells
     point_markers, point_attributes = mesh.point_markers, mesh.point_attributes
     if options.order == 2:  # six-node triangles; neighbours, edges, segments keep the corners
