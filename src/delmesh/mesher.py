@@ -566,9 +566,14 @@ def _run_pslg(data: PSLG, options: Options, report: Report | None, refinement: R
     if res.steiner_limit_reached:
         warnings.warn(f"the Steiner point limit -S{options.max_steiner} was reached; the mesh may "
                       "not meet the quality and area bounds", RefinementWarning, stacklevel=4)
-    _warn_duplicates(res.n_duplicates)
+    if res.n_duplicates:
+        _warn_duplicates(res.n_duplicates)
     with_attributes = data.cell_seeds is not None and not np.isnan(data.cell_seeds[:, 2]).all()
     regions = res.triangle_region if len(data.regions) or with_attributes else None
+    if regions is None and not options.jettison_unused and not options.regional_attributes:
+        # (nothing to finish: the common case, without the call)
+        return MeshArrays(res.points, res.triangles, res.neighbors, res.bfaces, res.bface_markers,
+                          res.point_markers, res.point_attributes, None, None)
     return _finish(options, res.points, res.triangles, res.neighbors, res.bfaces, res.bface_markers,
                    res.point_markers, res.point_attributes, None, regions)
 
