@@ -178,7 +178,7 @@ _NO_REGIONS = np.zeros((0, 4))
 
 def _points_only(points, attributes, markers) -> PSLG:
     return make_pslg(points, markers, attributes, np.zeros((0, 2), np.int64), np.zeros(0, np.int64),
-                np.zeros((0, 2)), np.zeros((0, 4)))
+                     np.zeros((0, 2)), np.zeros((0, 4)))
 
 
 def _markers(markers, n: int, default: int = 0) -> np.ndarray:
@@ -349,8 +349,8 @@ def read_mesh_input(source, options: Options) -> PSLG:
     released = len(segments) + kept.sum() + np.arange(releasable.sum())
     centroids = points[triangles].mean(axis=1)
     seeds = np.column_stack([centroids, attr_col, area_col])
-    return make_pslg(points, markers, pattrs, all_segments.astype(np.int64), all_markers, holes, np.zeros((0, 4)),
-                cell_seeds=seeds, released_segments=released.astype(np.int64))
+    return make_pslg(points, markers, pattrs, all_segments.astype(np.int64), all_markers, holes,
+                     np.zeros((0, 4)), cell_seeds=seeds, released_segments=released.astype(np.int64))
 
 
 def run(source, options: Options, *, size=None, unsuitable=None) -> tuple[Grid, Report]:
