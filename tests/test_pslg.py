@@ -231,6 +231,9 @@ def test_large_polygon_area_and_recovery():
         ({"vertices": [[0, 0], [1, 0], [0, 1]], "vertex_attributes": [[1.0], [np.nan], [2.0]]},
          "vertex_attributes: non-finite"),
         ({"vertices": [[0, 0], [1, 0], [0, 1]], "vertex_markers": [[1.0], [np.nan], [2.0]]}, "expected integers"),
+        ({"vertices": [[0, 0], [1, 0], [0, 1]], "segment_markers": [[1], [2]]}, "segment_markers: expected 0 rows"),
+        ({"vertices": [[0, 0], [1, 0], [0, 1]], "segments": [[0, 1], [1, 2]], "segment_markers": [[1]]},
+         "segment_markers: expected 2 rows"),
     ],
 )
 def test_bad_pslgs_raise(d, match):

@@ -121,6 +121,8 @@ def read_input(source) -> PSLG:
         segments = source.get("segments")
         if segments is None:
             segments, seg_markers = _NO_SEGMENTS, _NO_MARKERS
+            if source.get("segment_markers") is not None:  # markers without segments: an error
+                _marker_column(source["segment_markers"], 0, "segment_markers")  # (unless empty)
         else:
             segments = exact(_index_block(segments, "segments", 2), _I64)
             seg_markers = _marker_column(source.get("segment_markers"), len(segments), "segment_markers")
