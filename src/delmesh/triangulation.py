@@ -105,9 +105,7 @@ class PointTriangulation:
     @cached_property
     def hull(self) -> np.ndarray:
         """(h,) int64 hull vertices in counterclockwise order, starting at the smallest number."""
-        cycle = self.order[_extract.hull_cycle(self.tri_vertex, self.twin, self.n_triangles, len(self.order))]
-        first = int(cycle.argmin())
-        return np.concatenate((cycle[first:], cycle[:first]))  # (np.roll: 7 us on small inputs)
+        return _extract.hull_in_caller_order(self.tri_vertex, self.twin, self.n_triangles, self.order)
 
     @cached_property
     def n_duplicates(self) -> int:
@@ -152,9 +150,7 @@ def triangulate_points(points, *, warn_duplicates: bool = True) -> PointTriangul
     (order, _, tri_vertex, twin, edge_mark, n_tri, dup_internal,
      status) = _delaunay.triangulate_in_hilbert_order(pts, hilbert_levels(n))
     raise_for_delaunay_status(status, pts)
-    duplicate_of = np.full(n, -1, dtype=np.int64)
-    is_dup = dup_internal >= 0
-    duplicate_of[order[is_dup]] = order[dup_internal[is_dup]]
+    duplicate_of, _ = _extract.duplicates_in_caller_order(order, dup_internal)
     result = PointTriangulation(pts, order, tri_vertex, twin, edge_mark, int(n_tri), duplicate_of)
     if warn_duplicates and result.n_duplicates:
         warnings.warn(

@@ -100,6 +100,38 @@ def hull_cycle(tri_vertex, twin, n_triangles, n_vertices):
 
 
 @kernel
+def hull_in_caller_order(tri_vertex, twin, n_triangles, order):
+    """The hull cycle (see hull_cycle) in the caller's numbering (order: internal vertex
+    -> caller's number), counterclockwise from its smallest vertex: (h,) int64."""
+    cycle = hull_cycle(tri_vertex, twin, n_triangles, order.shape[0])
+    h = cycle.shape[0]
+    first = 0
+    for i in range(h):
+        if order[cycle[i]] < order[cycle[first]]:
+            first = i
+    hull = np.empty(h, dtype=np.int64)
+    for i in range(h):
+        hull[i] = order[cycle[(first + i) % h]]
+    return hull
+
+
+@kernel
+def duplicates_in_caller_order(order, duplicate_internal):
+    """The exact duplicates the triangulation merged, in the caller's numbering:
+    duplicate_of (n,) int64 (the point each duplicate repeats, else -1) and their count.
+    duplicate_internal (n,) int64: triangulate_sorted's duplicate_of, internal numbers."""
+    n = order.shape[0]
+    duplicate_of = np.full(n, -1, dtype=np.int64)
+    count = 0
+    for i in range(n):
+        d = duplicate_internal[i]
+        if d >= 0:
+            duplicate_of[order[i]] = order[d]
+            count += 1
+    return duplicate_of, count
+
+
+@kernel
 def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker_of_id, point_markers):
     """Boundary faces of a carved mesh and Triangle's boundary markers.
 

@@ -17,7 +17,8 @@ from ._config import kernel
 from .carve import ALIVE, HOLE, IN_DOMAIN, carve_domain, constrain_hull, locate_seeds
 from .constrain import OK, triangulate_pslg
 from .delaunay import triangulate_in_hilbert_order
-from .extract import extract_mesh, hull_cycle, number_kept_triangles, triangles_and_neighbors
+from .extract import (duplicates_in_caller_order, extract_mesh, hull_in_caller_order, number_kept_triangles,
+                      triangles_and_neighbors)
 from .inputs import in_exact_range
 from .refine import DONE, STEINER_LIMIT, refine_carved
 from .sort import hilbert_levels
@@ -217,30 +218,20 @@ def mesh_points(points, levels, point_markers):
     """
     n = points.shape[0]
     order, _, tv, tw, mk, n_tri, dup_internal, status = triangulate_in_hilbert_order(points, levels)
-    duplicate_of = np.full(n, -1, dtype=np.int64)
     markers = point_markers.copy()
     if status != 0:
         empty = np.zeros((0, 3), dtype=np.int64)
-        return status, empty, empty, np.zeros((0, 2), dtype=np.int64), markers, duplicate_of, 0
-    n_duplicates = 0
-    for i in range(n):
-        d = dup_internal[i]
-        if d >= 0:
-            duplicate_of[order[i]] = order[d]
-            n_duplicates += 1
+        return (status, empty, empty, np.zeros((0, 2), dtype=np.int64), markers,
+                np.full(n, -1, dtype=np.int64), 0)
+    duplicate_of, n_duplicates = duplicates_in_caller_order(order, dup_internal)
     new_id, m = number_kept_triangles(tv, n_tri, np.ones(n_tri, dtype=np.bool_))
     triangles, neighbors = triangles_and_neighbors(tv, tw, new_id, m, order)
-    cycle = hull_cycle(tv, tw, n_tri, n)
-    h = cycle.shape[0]
-    first = 0
-    for i in range(h):
-        if order[cycle[i]] < order[cycle[first]]:
-            first = i
+    hull = hull_in_caller_order(tv, tw, n_tri, order)
+    h = hull.shape[0]
     bfaces = np.empty((h, 2), dtype=np.int64)
     for i in range(h):
-        a = order[cycle[(first + i) % h]]
-        bfaces[i, 0] = a
-        bfaces[i, 1] = order[cycle[(first + i + 1) % h]]
-        if markers[a] == 0:
-            markers[a] = 1
+        bfaces[i, 0] = hull[i]
+        bfaces[i, 1] = hull[(i + 1) % h]
+        if markers[hull[i]] == 0:
+            markers[hull[i]] = 1
     return status, triangles, neighbors, bfaces, markers, duplicate_of, n_duplicates
