@@ -208,7 +208,7 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             y = tri_vertex[prev_edge(e)]
             if x >= 0:
                 ox = _orient(points, a, b, x)
-                if abs(ox) <= near_line and _between(points, a, b, x):
+                if _near_piece(points, a, b, x, ox, near_line):
                     on_segment = x  # x on the segment (or within rounding of it)
                     break
                 if y >= 0 and ox < 0.0:
@@ -220,7 +220,7 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
                         # another segment through y was recovered later (a feature
                         # refinement cannot resolve: it split towards y until the budget
                         # ran out)
-                        if oy <= near_line and _between(points, a, b, y):
+                        if _near_piece(points, a, b, y, oy, near_line):
                             on_segment = y
                         else:
                             first = next_edge(e)
@@ -264,7 +264,7 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             # (within rounding of the line counts as on it: an end of a piece may be a
             # rounded crossing, so a vertex on the true segment lies 1e-16 off the piece,
             # and an edge passing it that closely is a feature refinement cannot resolve)
-            if ow == 0.0 or (abs(ow) <= near_line and _between(points, a, b, w)):
+            if ow == 0.0 or _near_piece(points, a, b, w, ow, near_line):
                 stop_vertex = w  # w lies on the segment: recover (a, w) now, (w, b) later
                 break
             cur = prev_edge(f) if ow < 0.0 else next_edge(f)
@@ -400,6 +400,14 @@ def _between(points, a, b, x):
     dy = points[b, 1] - points[a, 1]
     dot = (points[x, 0] - points[a, 0]) * dx + (points[x, 1] - points[a, 1]) * dy
     return 0.0 < dot < dx * dx + dy * dy
+
+
+@helper
+def _near_piece(points, a, b, x, orientation, near_line):
+    """True if vertex x, with orient(a, b, x) = orientation, lies within rounding of the
+    piece a-b: within SNAP * |ab| of its line (near_line: SNAP * |ab|^2, the matching
+    bound on the orientation) and strictly between its ends."""
+    return abs(orientation) <= near_line and _between(points, a, b, x)
 
 
 @helper

@@ -912,24 +912,18 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                     code == FOUND_IN or (code == FOUND_ON_EDGE and edge_mark[e] == 0)):
                 held = _encroached_in_holder(points, tri_vertex, twin, edge_mark, code == FOUND_IN, e, px, py,
                                              lens if check_segments else FLAT_LENS)
-            if code == BLOCKED:
+            if code == BLOCKED or (code == FOUND_ON_EDGE and edge_mark[e] != 0):
+                # a subsegment lies between t and the Steiner point, or the point falls on
+                # one: split that instead
                 split_e = e
-                split_u = tri_vertex[e]
-                split_v = tri_vertex[next_edge(e)]
-                retry_bad = t
-            elif code == FOUND_ON_EDGE and edge_mark[e] != 0:
-                # the Steiner point falls on a subsegment: split that instead
-                split_e = e
-                split_u = tri_vertex[e]
-                split_v = tri_vertex[next_edge(e)]
-                retry_bad = t
             elif held >= 0:
                 # the point encroaches a subsegment of the triangle(s) holding it: that edge
                 # is surely on its cavity's boundary, so the insertion below would only be
                 # undone; split the subsegment now
                 split_e = held
-                split_u = tri_vertex[held]
-                split_v = tri_vertex[next_edge(held)]
+            if split_e >= 0:
+                split_u = tri_vertex[split_e]
+                split_v = tri_vertex[next_edge(split_e)]
                 retry_bad = t
             elif code == FOUND_IN or code == FOUND_ON_EDGE:
                 # Insert the Steiner point; if it encroaches a subsegment on the boundary of
