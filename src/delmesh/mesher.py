@@ -22,7 +22,8 @@ import numpy as np
 from .errors import InvalidInputError, OptionsError
 from .grid import Grid, signed_areas
 from .options import Options
-from .pslg import HELPER_MARKER, PSLG, Refinement, constrained_delaunay, exact, make_pslg
+from .pslg import (F64, HELPER_MARKER, I64, PSLG, IdentityCache, Refinement, constrained_delaunay, exact,
+                   make_pslg)
 from .kernels import pipeline as _pipeline
 from .kernels.inputs import all_finite
 from .kernels.sort import hilbert_levels
@@ -112,11 +113,11 @@ def read_input(source) -> PSLG:
             raise InvalidInputError("input dict needs a 'vertices' entry")
         # (the common input of small runs: absent entries are shared empty arrays, and
         # the PSLG is built from exact arrays as they are, see PSLG)
-        pts = exact(validate_points(source["vertices"], "vertices"), _F64)
+        pts = exact(validate_points(source["vertices"], "vertices"), F64)
         n = len(pts)
         attrs = source.get("vertex_attributes")
         attrs = (np.zeros((n, 0)) if attrs is None
-                 else exact(_column_block(attrs, n, "vertex_attributes", np.float64), _F64))
+                 else exact(_column_block(attrs, n, "vertex_attributes", np.float64), F64))
         markers = _marker_column(source.get("vertex_markers"), n, "vertex_markers")
         segments = source.get("segments")
         if segments is None:
@@ -124,12 +125,12 @@ def read_input(source) -> PSLG:
             if source.get("segment_markers") is not None:  # markers without segments: an error
                 _marker_column(source["segment_markers"], 0, "segment_markers")  # (unless empty)
         else:
-            segments = exact(_index_block(segments, "segments", 2), _I64)
+            segments = exact(_index_block(segments, "segments", 2), I64)
             seg_markers = _marker_column(source.get("segment_markers"), len(segments), "segment_markers")
         holes = source.get("holes")
-        holes = _NO_HOLES if holes is None else exact(_float_rows(holes, "holes", 2), _F64)
+        holes = _NO_HOLES if holes is None else exact(_float_rows(holes, "holes", 2), F64)
         regions = source.get("regions")
-        regions = _NO_REGIONS if regions is None else exact(_float_rows(regions, "regions", 4), _F64)
+        regions = _NO_REGIONS if regions is None else exact(_float_rows(regions, "regions", 4), F64)
         return PSLG(pts, markers, attrs, segments, seg_markers, holes, regions)
     # (the dict is the common case: tested first, before the imports the others need)
     from .io import triangle_files as tf
@@ -168,9 +169,6 @@ def read_input(source) -> PSLG:
     return _points_only(pts, np.zeros((len(pts), 0)), np.zeros(len(pts), np.int64))
 
 
-_F64 = np.dtype(np.float64)
-_I64 = np.dtype(np.int64)
-
 # Absent PSLG entries (shared: nothing can be written into an empty array).
 _NO_SEGMENTS = np.zeros((0, 2), np.int64)
 _NO_MARKERS = np.zeros(0, np.int64)
@@ -179,8 +177,7 @@ _NO_REGIONS = np.zeros((0, 4))
 
 
 def _points_only(points, attributes, markers) -> PSLG:
-    return make_pslg(points, markers, attributes, np.zeros((0, 2), np.int64), np.zeros(0, np.int64),
-                     np.zeros((0, 2)), np.zeros((0, 4)))
+    return make_pslg(points, markers, attributes, _NO_SEGMENTS, _NO_MARKERS, _NO_HOLES, _NO_REGIONS)
 
 
 def _markers(markers, n: int, default: int = 0) -> np.ndarray:
@@ -470,18 +467,15 @@ def _refinement(options: Options, size=None, points=None) -> Refinement | None:
         # (a pure function of the switches; Options are immutable and parsed strings are
         # shared, so the goals are kept per Options object: deriving them cost ~1 us of
         # a 60 us run on small inputs)
-        known = _GOALS.get(id(options))
-        if known is not None and known[0] is options:
-            return known[1]
-        if len(_GOALS) > 256:
-            _GOALS.clear()
-        goals = _goals(options, None, None)
-        _GOALS[id(options)] = (options, goals)
-        return goals
+        return _GOALS.get(options, _switch_goals)
     return _goals(options, size, points)
 
 
-_GOALS: dict[int, tuple[Options, Refinement | None]] = {}
+def _switch_goals(options: Options) -> Refinement | None:
+    return _goals(options, None, None)
+
+
+_GOALS = IdentityCache()
 
 
 def _goals(options: Options, size, points) -> Refinement | None:
@@ -568,14 +562,9 @@ def _run_pslg(data: PSLG, options: Options, report: Report | None, refinement: R
     if res.steiner_limit_reached:
         warnings.warn(f"the Steiner point limit -S{options.max_steiner} was reached; the mesh may "
                       "not meet the quality and area bounds", RefinementWarning, stacklevel=4)
-    if res.n_duplicates:
-        _warn_duplicates(res.n_duplicates)
+    _warn_duplicates(res.n_duplicates)
     with_attributes = data.cell_seeds is not None and not np.isnan(data.cell_seeds[:, 2]).all()
     regions = res.triangle_region if len(data.regions) or with_attributes else None
-    if regions is None and not options.jettison_unused and not options.regional_attributes:
-        # (nothing to finish: the common case, without the call)
-        return MeshArrays(res.points, res.triangles, res.neighbors, res.bfaces, res.bface_markers,
-                          res.point_markers, res.point_attributes, None, None)
     return _finish(options, res.points, res.triangles, res.neighbors, res.bfaces, res.bface_markers,
                    res.point_markers, res.point_attributes, None, regions)
 

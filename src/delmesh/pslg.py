@@ -60,14 +60,14 @@ class PSLG(NamedTuple):
 def make_pslg(points, point_markers, point_attributes, segments, segment_markers, holes, regions,
               cell_seeds=None, released_segments=None) -> PSLG:
     """A PSLG of these arrays (see PSLG), each converted to its exact dtype and layout."""
-    return PSLG(exact(points, _F64), exact(point_markers, _I64), exact(point_attributes, _F64),
-                exact(segments, _I64), exact(segment_markers, _I64), exact(holes, _F64),
-                exact(regions, _F64), None if cell_seeds is None else exact(cell_seeds, _F64),
-                None if released_segments is None else exact(released_segments, _I64))
+    return PSLG(exact(points, F64), exact(point_markers, I64), exact(point_attributes, F64),
+                exact(segments, I64), exact(segment_markers, I64), exact(holes, F64),
+                exact(regions, F64), None if cell_seeds is None else exact(cell_seeds, F64),
+                None if released_segments is None else exact(released_segments, I64))
 
 
-_F64 = np.dtype(np.float64)
-_I64 = np.dtype(np.int64)
+F64 = np.dtype(np.float64)
+I64 = np.dtype(np.int64)
 
 
 def exact(a: np.ndarray, dtype: np.dtype) -> np.ndarray:
@@ -152,32 +152,46 @@ class Refinement(NamedTuple):
 _QUIET_FLAGS = np.zeros(2, dtype=np.int64)
 
 
+class IdentityCache:
+    """Values derived from immutable objects (Options, Refinement goals), kept per object
+    by identity (hashing an Options by value costs about what deriving from it does);
+    at most ``limit`` of them, and the objects stay alive while kept."""
+
+    def __init__(self, limit: int = 256) -> None:
+        self._entries: dict[int, tuple] = {}
+        self._limit = limit
+
+    def get(self, obj, make):
+        """make(obj), computed once per object."""
+        known = self._entries.get(id(obj))
+        if known is not None and known[0] is obj:
+            return known[1]
+        if len(self._entries) > self._limit:
+            self._entries.clear()
+        value = make(obj)
+        self._entries[id(obj)] = (obj, value)
+        return value
+
+
 def _goal_arguments(refinement: Refinement | None) -> tuple:
     """mesh_pslg's arguments refine_wanted ... size_box for these goals, with the types
     of its one compiled signature. (Kept per Refinement object, which mesher keeps per
     Options: converting them cost half a microsecond of a 60 us run on small inputs.
     Not with a size field: those are made per run, and each holds its sampled field.)"""
-    known = _GOAL_ARGUMENTS.get(id(refinement))
-    if known is not None and known[0] is refinement:
-        return known[1]
+    if refinement is not None and refinement.size_field is not None:
+        return _goal_tuple(refinement)
+    return _GOAL_ARGUMENTS.get(refinement, _goal_tuple)
+
+
+def _goal_tuple(refinement: Refinement | None) -> tuple:
     r = refinement if refinement is not None else _NO_REFINEMENT
-    if r.size_field is not None:
-        return _goal_tuple(r, True)
-    args = _goal_tuple(r, refinement is not None)
-    if len(_GOAL_ARGUMENTS) > 256:
-        _GOAL_ARGUMENTS.clear()
-    _GOAL_ARGUMENTS[id(refinement)] = (refinement, args)
-    return args
-
-
-def _goal_tuple(r: Refinement, wanted: bool) -> tuple:
-    return (wanted, float(r.min_angle), float(r.max_area), bool(r.region_areas),
+    return (refinement is not None, float(r.min_angle), float(r.max_area), bool(r.region_areas),
             int(r.max_steiner), int(r.no_steiner), 1 if r.conforming else (2 if r.segment_splitting else 0),
             r.size_field if r.size_field is not None else _NO_FIELD,
             r.size_box if r.size_box is not None else _NO_BOX)
 
 
-_GOAL_ARGUMENTS: dict[int, tuple] = {}
+_GOAL_ARGUMENTS = IdentityCache()
 
 
 def _run_with_progress(kernel, progress, args):
