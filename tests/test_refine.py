@@ -1342,7 +1342,9 @@ def test_progress_reports_and_ctrl_c_stops_a_long_refinement():
 
     def progress(steiner, seconds):
         seen.append((steiner, seconds))
-        if len(seen) == 2:
+        # (stop once the count has grown: on a loaded machine the first reports may
+        # all come during the setup, before any Steiner point)
+        if seen[-1][0] > seen[0][0]:
             raise KeyboardInterrupt
 
     square = {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]], "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
@@ -1352,5 +1354,6 @@ def test_progress_reports_and_ctrl_c_stops_a_long_refinement():
             delmesh.triangulate(square, "pq30a0.0000001")  # ~10M triangles, ~3 s if not stopped
     finally:
         mesher.PROGRESS.pop("callback", None)
-    # (the first report may come during the setup, before any Steiner point)
-    assert len(seen) == 2 and 0 <= seen[0][0] < seen[1][0] and seen[0][1] < seen[1][1]
+    counts, seconds = zip(*seen)
+    assert len(seen) >= 2 and 0 <= counts[0] < counts[-1]
+    assert list(counts) == sorted(counts) and list(seconds) == sorted(seconds)
