@@ -7,14 +7,16 @@ with instrumentation switched on after the warm-up, and prints per pair the
 instructions (Ir) and simulated L1 instruction and data cache misses, by where the
 code lives: numba's compiled code (JIT, "???"), Triangle's C, its Cython wrapper, the
 Python interpreter (both libraries' Python glue), libc's memory functions, numba's
-runtime. Needs valgrind (not a test dependency); a run takes ~20 minutes, most of it
-loading numba under valgrind.
+runtime. With --functions, per function instead (delmesh's kernels named through a map
+of their machine-code addresses that the measured process writes). Needs valgrind (not
+a test dependency); a run takes ~20 minutes, most of it loading numba under valgrind.
 
-    python bench/count_instructions.py [--stem face] [--switches pq33Q] [--pairs 200]
+    python bench/count_instructions.py [--stem face] [--switches pq33Q] [--pairs 200] [--functions]
 """
 from __future__ import annotations
 
 import argparse
+import bisect
 import collections
 import os
 import re
@@ -26,7 +28,7 @@ from pathlib import Path
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
 
 
-def workload(stem: str, switches: str, pairs: int) -> None:
+def workload(stem: str, switches: str, pairs: int, address_map: str | None) -> None:
     """The measured process: warm up, then instrument ``pairs`` alternating calls."""
     import triangle
 
@@ -36,11 +38,103 @@ def workload(stem: str, switches: str, pairs: int) -> None:
     for _ in range(30):
         compat.triangulate(d, switches)
         triangle.triangulate(d, switches)
+    if address_map:
+        write_address_map(address_map)
     subprocess.run(["callgrind_control", "-i", "on", str(os.getpid())], capture_output=True)
     for _ in range(pairs):
         compat.triangulate(d, switches)
         triangle.triangulate(d, switches)
     subprocess.run(["callgrind_control", "-i", "off", str(os.getpid())], capture_output=True)
+
+
+def write_address_map(path: str) -> None:
+    """Start address and name of every compiled function of every numba dispatcher."""
+    import gc
+
+    from numba.core.registry import CPUDispatcher
+
+    rows = set()
+    for obj in gc.get_objects():
+        if isinstance(obj, CPUDispatcher):
+            for compiled in obj.overloads.values():
+                library = compiled.library
+                for function in library._final_module.functions:  # (numba internals)
+                    if function.is_declaration:
+                        continue
+                    try:
+                        address = library.get_pointer_to_function(function.name)
+                    except Exception:  # noqa: BLE001 (not every symbol resolves)
+                        continue
+                    if address:
+                        rows.add((address, _demangled(function.name)))
+    with open(path, "w") as handle:
+        for address, name in sorted(rows):
+            handle.write(f"{address} {name}\n")
+
+
+def _demangled(symbol: str) -> str:
+    """module.function from numba's mangled name (_ZN7delmesh7kernels6refine4name...)."""
+    parts = []
+    rest = symbol[3:] if symbol.startswith("_ZN") else symbol
+    while rest[:1].isdigit():
+        digits = len(rest) - len(rest.lstrip("0123456789"))
+        length = int(rest[:digits])
+        parts.append(rest[digits:digits + length])
+        rest = rest[digits + length:]
+    return ".".join(parts[-2:]) if parts else symbol[:60]
+
+
+def per_function(profile: str, address_map: str, pairs: int, top: int = 40) -> None:
+    """Self cost per function from a --dump-instr=yes profile; compiled code without a
+    name (numba's) is attributed to the mapped function starting at or below it."""
+    starts, names = [], []
+    for line in open(address_map):
+        address, name = line.split(None, 1)
+        starts.append(int(address))
+        names.append(name.strip())
+    events: list[str] = []
+    n_positions = 1
+    fn_names: dict[str, str] = {}
+    function = "?"
+    last = 0
+    skip = False
+    costs: dict[str, list[int]] = {}
+    for line in open(profile):
+        if line.startswith("positions:"):
+            n_positions = len(line.split()) - 1
+        elif line.startswith("events:"):
+            events = line.split()[1:]
+        elif line.startswith(("fn=", "cfn=")):
+            m = re.match(r"c?fn=\((\d+)\)(?: (.*))?", line.strip())
+            if m and m.group(2):
+                fn_names[m.group(1)] = m.group(2)
+            if line.startswith("fn=") and m:
+                function = fn_names.get(m.group(1), m.group(1))
+        elif line.startswith("calls="):
+            skip = True  # the next line is the call's inclusive cost
+        elif line[:1] in "0123456789+-*":
+            tokens = line.split()
+            token = tokens[0]
+            if token != "*":
+                number = token.lstrip("+-")
+                value = int(number, 16) if number.startswith("0x") else int(number)
+                last = last + value if token[0] == "+" else last - value if token[0] == "-" else value
+            if skip:
+                skip = False
+                continue
+            key = function
+            if function.startswith("0x") or "???" in function:
+                i = bisect.bisect_right(starts, last) - 1
+                key = "delmesh " + names[i] if i >= 0 and last - starts[i] < 200_000 else "compiled code (unmapped)"
+            row = costs.setdefault(key, [0] * len(events))
+            for i, v in enumerate(tokens[n_positions:]):
+                row[i] += int(v)
+    col = {name: i for i, name in enumerate(events)}
+    print(f"per (delmesh, Triangle) pair, {pairs} pairs; by L1i misses")
+    print(f"{'function':52s}{'instructions':>14}{'L1i misses':>12}{'L1d misses':>12}")
+    for name, row in sorted(costs.items(), key=lambda kv: -kv[1][col["I1mr"]])[:top]:
+        d1 = row[col["D1mr"]] + row[col["D1mw"]]
+        print(f"{name[:52]:52s}{row[col['Ir']] // pairs:>14}{row[col['I1mr']] // pairs:>12}{d1 // pairs:>12}")
 
 
 def category(location: str) -> str:
@@ -96,18 +190,29 @@ def main() -> None:
     parser.add_argument("--stem", default="face")
     parser.add_argument("--switches", default="pq33Q")
     parser.add_argument("--pairs", type=int, default=200)
+    parser.add_argument("--functions", action="store_true", help="per function instead of per library")
     parser.add_argument("--workload", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--address-map", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.workload:
-        workload(args.stem, args.switches, args.pairs)
+        workload(args.stem, args.switches, args.pairs, args.address_map)
         return
     with tempfile.TemporaryDirectory() as tmp:
         profile = os.path.join(tmp, "callgrind.out")
-        subprocess.run(["valgrind", "--tool=callgrind", "--instr-atstart=no", "--cache-sim=yes",
-                        f"--callgrind-out-file={profile}", sys.executable, __file__, "--workload",
-                        "--stem", args.stem, "--switches", args.switches, "--pairs", str(args.pairs)],
-                       check=True, capture_output=True)
-        summarise(profile, args.pairs)
+        address_map = os.path.join(tmp, "addresses.txt")
+        command = ["valgrind", "--tool=callgrind", "--instr-atstart=no", "--cache-sim=yes",
+                   f"--callgrind-out-file={profile}"]
+        if args.functions:
+            command.append("--dump-instr=yes")
+        command += [sys.executable, __file__, "--workload", "--stem", args.stem, "--switches", args.switches,
+                    "--pairs", str(args.pairs)]
+        if args.functions:
+            command += ["--address-map", address_map]
+        subprocess.run(command, check=True, capture_output=True)
+        if args.functions:
+            per_function(profile, address_map, args.pairs)
+        else:
+            summarise(profile, args.pairs)
 
 
 if __name__ == "__main__":
