@@ -58,7 +58,10 @@ def write_address_map(path: str) -> None:
         if isinstance(obj, CPUDispatcher):
             for compiled in obj.overloads.values():
                 library = compiled.library
-                for function in library._final_module.functions:  # (numba internals)
+                # (numba internals: a library loaded from the cache keeps its functions
+                # in the module it links into others, not in its final module)
+                modules = [m for m in (library._final_module, getattr(library, "_shared_module", None)) if m]
+                for function in (f for module in modules for f in module.functions):
                     if function.is_declaration:
                         continue
                     try:
