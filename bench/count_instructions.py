@@ -87,32 +87,43 @@ def _demangled(symbol: str) -> str:
     return ".".join(parts[-2:]) if parts else symbol[:60]
 
 
-def per_function(profile: str, address_map: str, pairs: int, top: int = 40) -> None:
-    """Self cost per function from a --dump-instr=yes profile; compiled code without a
-    name (numba's) is attributed to the mapped function starting at or below it."""
-    starts, names = [], []
-    for line in open(address_map):
-        address, name = line.split(None, 1)
-        starts.append(int(address))
-        names.append(name.strip())
+def read_profile(profile: str, address_map: str | None = None) -> tuple[list[str], dict[tuple[str, str], list[int]]]:
+    """Self cost per (where, function) from a callgrind profile: (event names, costs).
+
+    where is the source file of the code (that of inlined code where callgrind knows it).
+    With an address map (a --dump-instr=yes profile), compiled code without a name
+    (numba's) is attributed to the mapped function starting at or below it.
+    """
+    starts, mapped = [], []
+    if address_map:
+        for line in open(address_map):
+            address, name = line.split(None, 1)
+            starts.append(int(address))
+            mapped.append(name.strip())
     events: list[str] = []
     n_positions = 1
-    fn_names: dict[str, str] = {}
-    function = "?"
-    last = 0
+    names: dict[tuple[str, str], str] = {}  # (fn or fl, id) -> name: callgrind's name compression
+    current = {"fl": "?", "fi": "?", "fn": "?"}
+    address = 0
     skip = False
-    costs: dict[str, list[int]] = {}
+    costs: dict[tuple[str, str], list[int]] = {}
     for line in open(profile):
         if line.startswith("positions:"):
             n_positions = len(line.split()) - 1
         elif line.startswith("events:"):
             events = line.split()[1:]
-        elif line.startswith(("fn=", "cfn=")):
-            m = re.match(r"c?fn=\((\d+)\)(?: (.*))?", line.strip())
+        elif re.match(r"c?(fl|fi|fe|fn)=", line):
+            kind, _, value = line.rstrip("\n").partition("=")
+            m = re.match(r"\((\d+)\)(?: (.*))?", value)
+            space = "fn" if kind in ("fn", "cfn") else "fl"  # files (fl, fi, fe, cfi, cfl) share ids
             if m and m.group(2):
-                fn_names[m.group(1)] = m.group(2)
-            if line.startswith("fn=") and m:
-                function = fn_names.get(m.group(1), m.group(1))
+                names[(space, m.group(1))] = m.group(2)
+            name = names.get((space, m.group(1)), m.group(1)) if m else value
+            if kind in ("fi", "fe"):
+                current["fi"] = name  # costs of inlined code are the inlined file's
+            elif kind in ("fl", "fn"):
+                current[kind] = name
+                current["fi"] = current["fl"]
         elif line.startswith("calls="):
             skip = True  # the next line is the call's inclusive cost
         elif line[:1] in "0123456789+-*":
@@ -121,26 +132,24 @@ def per_function(profile: str, address_map: str, pairs: int, top: int = 40) -> N
             if token != "*":
                 number = token.lstrip("+-")
                 value = int(number, 16) if number.startswith("0x") else int(number)
-                last = last + value if token[0] == "+" else last - value if token[0] == "-" else value
+                address = address + value if token[0] == "+" else address - value if token[0] == "-" else value
             if skip:
                 skip = False
                 continue
-            key = function
-            if function.startswith("0x") or "???" in function:
-                i = bisect.bisect_right(starts, last) - 1
-                key = "delmesh " + names[i] if i >= 0 and last - starts[i] < 200_000 else "compiled code (unmapped)"
+            function = current["fn"]
+            if starts and (function.startswith("0x") or "???" in function):
+                i = bisect.bisect_right(starts, address) - 1
+                function = "delmesh " + mapped[i] if i >= 0 and address - starts[i] < 200_000 else \
+                    "compiled code (unmapped)"
+            key = (current["fi"], function)
             row = costs.setdefault(key, [0] * len(events))
             for i, v in enumerate(tokens[n_positions:]):
                 row[i] += int(v)
-    col = {name: i for i, name in enumerate(events)}
-    print(f"per (delmesh, Triangle) pair, {pairs} pairs; by L1i misses")
-    print(f"{'function':52s}{'instructions':>14}{'L1i misses':>12}{'L1d misses':>12}")
-    for name, row in sorted(costs.items(), key=lambda kv: -kv[1][col["I1mr"]])[:top]:
-        d1 = row[col["D1mr"]] + row[col["D1mw"]]
-        print(f"{name[:52]:52s}{row[col['Ir']] // pairs:>14}{row[col['I1mr']] // pairs:>12}{d1 // pairs:>12}")
+    return events, costs
 
 
 def category(location: str) -> str:
+    """Where code lives, from its source file as callgrind names it ("???": none)."""
     if "???" in location:
         return "delmesh: numba-compiled code"
     if "triangle.c" in location:
@@ -156,36 +165,22 @@ def category(location: str) -> str:
     return "other"
 
 
-def summarise(profile: str, pairs: int) -> None:
-    """Sum callgrind_annotate's per-function rows by category; print per pair."""
-    text = subprocess.run(["callgrind_annotate", "--threshold=100", profile], capture_output=True,
-                          text=True, check=True).stdout
-    events = None
-    totals: dict[str, list[int]] = collections.defaultdict(lambda: [0] * 9)
-    for line in text.splitlines():
-        if line.startswith("Events shown:"):
-            events = line.split(":", 1)[1].split()
-        if "file:function" in line or not re.match(r"^\s*[\d,]+ ", line):
-            continue
-        if "PROGRAM TOTALS" in line:
-            continue
-        # columns: count (percent) or '.', one per event, then the location
-        tokens = re.sub(r"\(\s*[\d.]+%\)", " ", line).split()
-        n_events = len(events or [])
-        counts = [0 if token == "." else int(token.replace(",", "")) for token in tokens[:n_events]]
-        location = " ".join(tokens[n_events:])
-        row = totals[category(location)]
-        for i, c in enumerate(counts):
-            row[i] += c
-    if not events:
-        raise SystemExit("callgrind_annotate printed no events")
+def report(events: list[str], costs: dict[tuple[str, str], list[int]], pairs: int, by_function: bool,
+           top: int = 40) -> None:
+    """Print the costs per pair, summed by category (or by function, most L1i misses first)."""
     col = {name: i for i, name in enumerate(events)}
-    print(f"per (delmesh, Triangle) pair, {pairs} pairs")
-    print(f"{'where':34s}{'instructions':>14}{'L1i misses':>12}{'L1d misses':>12}")
-    for name, row in sorted(totals.items(), key=lambda kv: -kv[1][col["Ir"]]):
-        d1 = row[col["D1mr"]] + row[col["D1mw"]] if "D1mr" in col else 0
-        i1 = row[col["I1mr"]] if "I1mr" in col else 0
-        print(f"{name:34s}{row[col['Ir']] // pairs:>14}{i1 // pairs:>12}{d1 // pairs:>12}")
+    totals: dict[str, list[int]] = collections.defaultdict(lambda: [0] * len(events))
+    for (location, function), row in costs.items():
+        total = totals[function if by_function else category(location)]
+        for i, v in enumerate(row):
+            total[i] += v
+    order = "I1mr" if by_function else "Ir"
+    rows = sorted(totals.items(), key=lambda kv: -kv[1][col[order]])
+    print(f"per (delmesh, Triangle) pair, {pairs} pairs" + ("; by L1i misses" if by_function else ""))
+    print(f"{'function' if by_function else 'where':52s}{'instructions':>14}{'L1i misses':>12}{'L1d misses':>12}")
+    for name, row in rows[:top] if by_function else rows:
+        d1 = row[col["D1mr"]] + row[col["D1mw"]]
+        print(f"{name[:52]:52s}{row[col['Ir']] // pairs:>14}{row[col['I1mr']] // pairs:>12}{d1 // pairs:>12}")
 
 
 def main() -> None:
@@ -212,10 +207,8 @@ def main() -> None:
         if args.functions:
             command += ["--address-map", address_map]
         subprocess.run(command, check=True, capture_output=True)
-        if args.functions:
-            per_function(profile, address_map, args.pairs)
-        else:
-            summarise(profile, args.pairs)
+        events, costs = read_profile(profile, address_map if args.functions else None)
+        report(events, costs, args.pairs, args.functions)
 
 
 if __name__ == "__main__":
