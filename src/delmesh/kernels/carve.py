@@ -10,7 +10,7 @@ import numpy as np
 
 from ._config import helper, kernel
 from .delaunay import IN_GHOST, IN_TRIANGLE, ON_EDGE, ON_VERTEX, WALK_FAILED, locate, locate_exhaustive
-from .trimesh import DEAD, is_ghost, next_edge
+from .trimesh import DEAD, is_ghost, next_edge, triangle_of
 
 ALIVE = 1
 EXTERIOR = 0
@@ -60,7 +60,7 @@ def flood(twin, edge_mark, state, seeds, from_state, to_state, queue):
             e = 3 * t + k
             if edge_mark[e] != 0:
                 continue
-            u = twin[e] // 3
+            u = triangle_of(twin[e])
             if state[u] == from_state:
                 state[u] = to_state
                 queue[tail] = u
@@ -78,7 +78,7 @@ def constrain_hull(tri_vertex, twin, edge_mark, n_tri, first_id):
     for e in range(3 * n_tri):
         a = tri_vertex[e]
         b = tri_vertex[next_edge(e)]
-        if a < 0 or b < 0 or edge_mark[e] != 0 or not is_ghost(tri_vertex, e // 3):
+        if a < 0 or b < 0 or edge_mark[e] != 0 or not is_ghost(tri_vertex, triangle_of(e)):
             continue
         edge_mark[e] = first_id + k
         edge_mark[twin[e]] = first_id + k
@@ -98,10 +98,10 @@ def exterior_seeds(tri_vertex, twin, edge_mark, n_tri):
             continue
         for k in range(3):
             e = 3 * t + k
-            if tri_vertex[e] >= 0 and tri_vertex[(e // 3) * 3 + (k + 1) % 3] >= 0:
+            if tri_vertex[e] >= 0 and tri_vertex[triangle_of(e) * 3 + (k + 1) % 3] >= 0:
                 # e is the ghost's hull half-edge
                 if edge_mark[e] == 0:
-                    out[count] = twin[e] // 3
+                    out[count] = triangle_of(twin[e])
                     count += 1
     return out[:count]
 
@@ -131,13 +131,13 @@ def locate_in_domain(points, tri_vertex, twin, n_tri, edge_mark, px, py):
         # A constrained triangulation need not be Delaunay, where the walk may cycle.
         code, e = locate_exhaustive(points, tri_vertex, twin, n_tri, px, py)
     if code == IN_TRIANGLE:
-        return IN_DOMAIN, e // 3
+        return IN_DOMAIN, triangle_of(e)
     if code == ON_EDGE:
         if edge_mark[e] != 0:
-            return ON_SEGMENT, e // 3
-        return IN_DOMAIN, e // 3
+            return ON_SEGMENT, triangle_of(e)
+        return IN_DOMAIN, triangle_of(e)
     if code == ON_VERTEX:
-        return ON_A_VERTEX, e // 3
+        return ON_A_VERTEX, triangle_of(e)
     if code == IN_GHOST:
         return OUTSIDE_HULL, -1
     return LOCATE_FAILED, -1
@@ -168,7 +168,7 @@ def flood_regions(twin, edge_mark, state, seeds, attributes, areas, region_attr,
                 e = 3 * t + k
                 if edge_mark[e] != 0:
                     continue
-                u = twin[e] // 3
+                u = triangle_of(twin[e])
                 if state[u] == ALIVE and stamp[u] != i:
                     stamp[u] = i
                     queue[tail] = u
@@ -189,8 +189,8 @@ def locate_seeds(points, tri_vertex, twin, n_tri, xy):
         if code == WALK_FAILED:
             code, e = locate_exhaustive(points, tri_vertex, twin, n_tri, xy[i, 0], xy[i, 1])
         if code == IN_TRIANGLE or code == ON_EDGE:
-            out[i] = e // 3
-            start = e // 3
+            out[i] = triangle_of(e)
+            start = triangle_of(e)
     return out
 
 

@@ -35,6 +35,7 @@ from .trimesh import (
     prev_edge,
     set_vertex_edges_after_flip,
     split_edge,
+    triangle_of,
 )
 
 OK = 0
@@ -309,8 +310,8 @@ def insert_segments(points, n_points, tri_vertex, twin, edge_mark, n_tri, segmen
             other_id = np.int64(edge_mark[crossed_constraint])
             tri_vertex, twin, edge_mark = ensure_capacity(tri_vertex, twin, edge_mark, n_tri, 2)
             vertex_edge = _grow_int(vertex_edge, p, -1)
-            t1 = crossed_constraint // 3
-            t2 = twin[crossed_constraint] // 3
+            t1 = triangle_of(crossed_constraint)
+            t2 = triangle_of(twin[crossed_constraint])
             split_edge(tri_vertex, twin, edge_mark, crossed_constraint, p, n_tri, n_tri + 1)
             t3 = n_tri
             t4 = n_tri + 1
@@ -505,7 +506,7 @@ def _restore_delaunay(points, tri_vertex, twin, edge_mark, vertex_edge, stack_u,
         if edge_mark[e] != 0:
             continue
         f = twin[e]
-        if is_ghost(tri_vertex, e // 3) or is_ghost(tri_vertex, f // 3):
+        if is_ghost(tri_vertex, triangle_of(e)) or is_ghost(tri_vertex, triangle_of(f)):
             continue
         p = tri_vertex[prev_edge(e)]
         w = tri_vertex[prev_edge(f)]

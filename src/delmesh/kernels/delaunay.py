@@ -33,6 +33,7 @@ from .trimesh import (
     set_triangle,
     set_vertex_edges_after_flip,
     split_edge,
+    triangle_of,
 )
 
 # Result codes of locate()
@@ -79,7 +80,7 @@ def locate(points, tri_vertex, twin, start, px, py):
             o = orient2d(points[a, 0], points[a, 1], points[b, 0], points[b, 1], px, py)
             if o < 0.0:
                 f = twin[e]
-                t = f // 3
+                t = triangle_of(f)
                 came_from = f
                 if is_ghost(tri_vertex, t):
                     return IN_GHOST, f
@@ -233,8 +234,8 @@ def _insert_points(points, tri_vertex, twin, edge_mark, duplicate_of, i0, i1, i2
             duplicate_of[p] = tri_vertex[e]
             continue
         if code == ON_EDGE:
-            t1 = e // 3
-            t2 = twin[e] // 3
+            t1 = triangle_of(e)
+            t2 = triangle_of(twin[e])
             split_edge(tri_vertex, twin, edge_mark, e, p, n_tri, n_tri + 1)
             stack[0] = 3 * t1
             stack[1] = 3 * t2
@@ -244,7 +245,7 @@ def _insert_points(points, tri_vertex, twin, edge_mark, duplicate_of, i0, i1, i2
             last, _ = legalize(points, tri_vertex, twin, edge_mark, stack, 4, no_tracking, False)
         else:  # IN_TRIANGLE or IN_GHOST
             # A ghost splits like any triangle: the piece holding its hull edge is real.
-            t = e // 3
+            t = triangle_of(e)
             insert_in_triangle(tri_vertex, twin, edge_mark, t, p, n_tri, n_tri + 1)
             stack[0] = 3 * t
             stack[1] = 3 * n_tri
@@ -252,7 +253,7 @@ def _insert_points(points, tri_vertex, twin, edge_mark, duplicate_of, i0, i1, i2
             n_tri += 2
             last, _ = legalize(points, tri_vertex, twin, edge_mark, stack, 3, no_tracking, False)
         if last >= 0:
-            start = last // 3
+            start = triangle_of(last)
     return n_tri, 0
 
 

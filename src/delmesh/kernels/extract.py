@@ -7,7 +7,7 @@ Half-edge ``3t + k`` runs from vertex k to vertex k + 1, so it is opposite verte
 import numpy as np
 
 from ._config import helper, kernel
-from .trimesh import DEAD, is_ghost, next_edge
+from .trimesh import DEAD, is_ghost, next_edge, triangle_of
 
 
 @kernel
@@ -43,7 +43,7 @@ def triangles_and_neighbors(tri_vertex, twin, new_id, m, order):
             e = 3 * t + k
             triangles[i, k] = _label(order, tri_vertex[e])
             # half-edge k is opposite vertex (k + 2) % 3
-            neighbors[i, (k + 2) % 3] = new_id[twin[e] // 3]
+            neighbors[i, (k + 2) % 3] = new_id[triangle_of(twin[e])]
     return triangles, neighbors
 
 
@@ -53,15 +53,15 @@ def unique_edges(tri_vertex, twin, new_id, vertex_label):
     n_half = 3 * new_id.shape[0]
     count = 0
     for e in range(n_half):
-        if new_id[e // 3] >= 0 and (new_id[twin[e] // 3] < 0 or e < twin[e]):
+        if new_id[triangle_of(e)] >= 0 and (new_id[triangle_of(twin[e])] < 0 or e < twin[e]):
             count += 1
     edges = np.empty((count, 2), dtype=np.int64)
     markers = np.empty(count, dtype=np.int64)
     j = 0
     for e in range(n_half):
-        if new_id[e // 3] < 0:
+        if new_id[triangle_of(e)] < 0:
             continue
-        on_hull = new_id[twin[e] // 3] < 0
+        on_hull = new_id[triangle_of(twin[e])] < 0
         if on_hull or e < twin[e]:
             edges[j, 0] = vertex_label[tri_vertex[e]]
             edges[j, 1] = vertex_label[tri_vertex[next_edge(e)]]
@@ -85,7 +85,7 @@ def hull_cycle(tri_vertex, twin, n_triangles, n_vertices):
             continue
         for k in range(3):
             e = 3 * t + k
-            if is_ghost(tri_vertex, twin[e] // 3):
+            if is_ghost(tri_vertex, triangle_of(twin[e])):
                 a = tri_vertex[e]
                 successor[a] = tri_vertex[next_edge(e)]
                 if first < 0:

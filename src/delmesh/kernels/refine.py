@@ -47,6 +47,7 @@ from .trimesh import (
     set_vertex_edges_after_flip,
     split_edge,
     uninsert_in_triangle,
+    triangle_of,
     unflip,
     unsplit_edge,
 )
@@ -362,7 +363,7 @@ def _walk_to(points, tri_vertex, twin, edge_mark, t, px, py):
         if edge_mark[chosen] != 0:
             return BLOCKED, chosen
         f = twin[chosen]
-        t = f // 3
+        t = triangle_of(f)
         if is_ghost(tri_vertex, t):
             return BLOCKED, chosen
         came = f
@@ -399,7 +400,7 @@ def _encroached_in_holder(points, tri_vertex, twin, edge_mark, in_triangle, e, p
     else the unconstrained edge e holding the point, and both its triangles) that the
     point encroaches (see _encroaches), as a half-edge; -1 if none."""
     for side in range(1 if in_triangle else 2):
-        t = (e if side == 0 else twin[e]) // 3
+        t = triangle_of(e if side == 0 else twin[e])
         for h in range(3 * t, 3 * t + 3):
             if edge_mark[h] == 0:
                 continue
@@ -475,7 +476,7 @@ def _encroached_initially(points, tri_vertex, twin, edge_mark, state, n_tri, len
     enc (room for every constrained half-edge); returns their count."""
     n_enc = 0
     for e in range(3 * n_tri):
-        if edge_mark[e] == 0 or state[e // 3] != LIVE:
+        if edge_mark[e] == 0 or state[triangle_of(e)] != LIVE:
             continue
         if _encroached_half(points, tri_vertex, twin, e, lens):
             enc[n_enc, 0] = tri_vertex[e]
@@ -508,7 +509,7 @@ def _set_vertex_edges(tri_vertex, n_tri, vertex_edge):
     """One outgoing half-edge per vertex, preferring real triangles to ghosts."""
     for e in range(3 * n_tri):
         v = tri_vertex[e]
-        if v >= 0 and (vertex_edge[v] < 0 or not is_ghost(tri_vertex, e // 3)):
+        if v >= 0 and (vertex_edge[v] < 0 or not is_ghost(tri_vertex, triangle_of(e))):
             vertex_edge[v] = e
 
 
@@ -824,8 +825,8 @@ def _after_insertion(points, tri_vertex, twin, edge_mark, state, max_area_of, ve
             if h < 0:
                 continue
             g = twin[h]
-            if (state[h // 3] == LIVE and _encroached_half(points, tri_vertex, twin, h, lens)) or (
-                    state[g // 3] == LIVE and _encroached_half(points, tri_vertex, twin, g, lens)):
+            if (state[triangle_of(h)] == LIVE and _encroached_half(points, tri_vertex, twin, h, lens)) or (
+                    state[triangle_of(g)] == LIVE and _encroached_half(points, tri_vertex, twin, g, lens)):
                 n_enc = _push_encroached(enc, n_enc, meta, p, other)
     if retry_bad >= 0 and state[retry_bad] == LIVE:
         # the bad triangle may have survived the split: queue it again (a stale entry is
@@ -933,7 +934,7 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                 p = n_points
                 points[p, 0] = px
                 points[p, 1] = py
-                tt = e // 3
+                tt = triangle_of(e)
                 f_old = twin[e]
                 if attrs.shape[1] > 0:
                     _interpolate_attrs(points, attrs, tri_vertex, tt, p)
@@ -976,8 +977,8 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
             if e < 0 or edge_mark[e] == 0:
                 continue
             f = twin[e]
-            live_e = state[e // 3] == LIVE
-            live_f = state[f // 3] == LIVE
+            live_e = state[triangle_of(e)] == LIVE
+            live_f = state[triangle_of(f)] == LIVE
             if retry_bad < 0:
                 # re-check: still encroached?
                 still = (live_e and _encroached_half(points, tri_vertex, twin, e, lens)) or (
@@ -1120,8 +1121,8 @@ def _insert_point(tri_vertex, twin, edge_mark, state, region, max_area_of, verte
 def _split_point(tri_vertex, twin, edge_mark, state, region, max_area_of, vertex_edge, e, p, n_tri, stack):
     """split_edge plus per-triangle data and vertex_edge upkeep; fills the flip stack."""
     f = twin[e]
-    t1 = e // 3
-    t2 = f // 3
+    t1 = triangle_of(e)
+    t2 = triangle_of(f)
     a = tri_vertex[e]
     b = tri_vertex[next_edge(e)]
     c = tri_vertex[prev_edge(e)]
@@ -1348,7 +1349,7 @@ def _examine_star(points, tri_vertex, twin, edge_mark, state, max_area_of, verte
                 half_u = e
             elif x == v:
                 half_v = e
-        t = e // 3
+        t = triangle_of(e)
         if not is_ghost(tri_vertex, t):
             live = state[t] == LIVE
             if live:

@@ -15,7 +15,7 @@ Navigation::
 
     next_edge(e) = e + 1 if e % 3 < 2 else e - 2      (the next half-edge, CCW, in t)
     prev_edge(e) = e - 1 if e % 3 > 0 else e + 2      (the previous one)
-    triangle(e)  = e // 3
+    triangle_of(e) = e // 3
     onext(e)     = twin[prev_edge(e)]                  (next half-edge out of the same
                                                          vertex, rotating CCW)
 
@@ -55,16 +55,31 @@ GHOST = -1  # the vertex at infinity
 DEAD = -2  # tri_vertex[3t] of a deleted triangle
 
 
+# Half-edge numbers are never negative, so the corner e % 3 is taken unsigned: a
+# multiply and a shift, without the sign corrections of Python's modulo that numba
+# compiles for a signed e (a dozen instructions; next_edge and prev_edge run thousands
+# of times per small mesh, on the hottest paths).
+_THREE = np.uint64(3)
+_TWO = np.uint64(2)
+_ZERO = np.uint64(0)
+
+
 @helper
 def next_edge(e):
-    """The next half-edge counterclockwise in e's triangle."""
-    return e + 1 if e % 3 < 2 else e - 2
+    """The next half-edge counterclockwise in e's triangle (e >= 0)."""
+    return e + 1 if np.uint64(e) % _THREE != _TWO else e - 2
 
 
 @helper
 def prev_edge(e):
-    """The previous half-edge counterclockwise in e's triangle."""
-    return e - 1 if e % 3 > 0 else e + 2
+    """The previous half-edge counterclockwise in e's triangle (e >= 0)."""
+    return e - 1 if np.uint64(e) % _THREE != _ZERO else e + 2
+
+
+@helper
+def triangle_of(e):
+    """The triangle of half-edge e (e >= 0): e // 3, taken unsigned (see next_edge)."""
+    return np.int64(np.uint64(e) // _THREE)
 
 
 @kernel
@@ -234,8 +249,8 @@ def split_edge(tri_vertex, twin, edge_mark, e, p, t3, t4):
     triangles.
     """
     f = twin[e]
-    t1 = e // 3
-    t2 = f // 3
+    t1 = triangle_of(e)
+    t2 = triangle_of(f)
     a = tri_vertex[e]
     b = tri_vertex[next_edge(e)]
     c = tri_vertex[prev_edge(e)]
@@ -298,8 +313,8 @@ def uninsert_in_triangle(tri_vertex, twin, edge_mark, t, t1, t2):
 def unsplit_edge(tri_vertex, twin, edge_mark, e, f, t3, t4):
     """Undo ``split_edge(e, p, t3, t4)`` (with every flip since undone); f is the old twin
     of e. Both triangles get back their vertices in their old rotation; t3, t4 are free."""
-    e1 = 3 * (e // 3)
-    e2 = 3 * (f // 3)
+    e1 = 3 * triangle_of(e)
+    e2 = 3 * triangle_of(f)
     e3 = 3 * t3
     e4 = 3 * t4
     c = tri_vertex[e1]
