@@ -113,11 +113,11 @@ def read_input(source) -> PSLG:
             raise InvalidInputError("input dict needs a 'vertices' entry")
         # (the common input of small runs: absent entries are shared empty arrays, and
         # the PSLG is built from exact arrays as they are, see PSLG)
-        pts = exact(validate_points(source["vertices"], "vertices"), F64)
+        pts = validate_points(source["vertices"], "vertices")
         n = len(pts)
         attrs = source.get("vertex_attributes")
         attrs = (np.zeros((n, 0)) if attrs is None
-                 else exact(_column_block(attrs, n, "vertex_attributes", np.float64), F64))
+                 else _column_block(attrs, n, "vertex_attributes", np.float64))
         markers = _marker_column(source.get("vertex_markers"), n, "vertex_markers")
         segments = source.get("segments")
         if segments is None:
@@ -125,12 +125,12 @@ def read_input(source) -> PSLG:
             if source.get("segment_markers") is not None:  # markers without segments: an error
                 _marker_column(source["segment_markers"], 0, "segment_markers")  # (unless empty)
         else:
-            segments = exact(_index_block(segments, "segments", 2), I64)
+            segments = _index_block(segments, "segments", 2)
             seg_markers = _marker_column(source.get("segment_markers"), len(segments), "segment_markers")
         holes = source.get("holes")
-        holes = _NO_HOLES if holes is None else exact(_float_rows(holes, "holes", 2), F64)
+        holes = _NO_HOLES if holes is None else _float_rows(holes, "holes", 2)
         regions = source.get("regions")
-        regions = _NO_REGIONS if regions is None else exact(_float_rows(regions, "regions", 4), F64)
+        regions = _NO_REGIONS if regions is None else _float_rows(regions, "regions", 4)
         return PSLG(pts, markers, attrs, segments, seg_markers, holes, regions)
     # (the dict is the common case: tested first, before the imports the others need)
     from .io import triangle_files as tf
@@ -187,7 +187,8 @@ def _markers(markers, n: int, default: int = 0) -> np.ndarray:
 
 
 def _index_block(value, name: str, width: int) -> np.ndarray:
-    """(k, width) int64 indices from an array-like (int32, int64, lists)."""
+    """(k, width) int64 indices from an array-like (int32, int64, lists), writable and
+    C-contiguous (see PSLG)."""
     arr = np.asarray(value)
     if arr.size == 0:
         return np.zeros((0, width), np.int64)
@@ -196,11 +197,12 @@ def _index_block(value, name: str, width: int) -> np.ndarray:
     if arr.dtype.kind not in "iu":
         if not (arr.dtype.kind == "f" and np.isfinite(arr).all() and (arr == np.round(arr)).all()):
             raise InvalidInputError(f"{name}: expected integer indices, got dtype {arr.dtype}")
-    return np.ascontiguousarray(arr, dtype=np.int64)
+    return exact(arr, I64)
 
 
 def _float_rows(value, name: str, width: int) -> np.ndarray:
-    """(r, width) float64 rows; (r, 3) regions get max_area -1 (none)."""
+    """(r, width) float64 rows, writable and C-contiguous; (r, 3) regions get max_area -1
+    (none)."""
     arr = np.asarray(value, dtype=np.float64)
     if arr.size == 0:
         return np.zeros((0, width))
@@ -210,7 +212,7 @@ def _float_rows(value, name: str, width: int) -> np.ndarray:
         arr = np.column_stack([arr, -np.ones(len(arr))])
     if arr.ndim != 2 or arr.shape[1] != width:
         raise InvalidInputError(f"{name}: expected shape (r, {width}), got {arr.shape}")
-    arr = np.ascontiguousarray(arr)
+    arr = exact(arr, F64)
     # (point sets ignore holes and regions, but non-finite ones are bad input all the same)
     if not all_finite(arr, 2):
         raise InvalidInputError(f"{name}: non-finite coordinates")
@@ -230,7 +232,8 @@ def _marker_column(value, n: int, name: str) -> np.ndarray:
 
 
 def _column_block(value, n: int, name: str, dtype) -> np.ndarray:
-    """An optional per-point table as (n, k) array of dtype; (n, 0) when absent."""
+    """An optional per-point table as (n, k) array of dtype, writable and C-contiguous;
+    (n, 0) when absent."""
     if value is None:
         return np.zeros((n, 0), dtype=dtype)
     arr = np.asarray(value)
@@ -243,13 +246,13 @@ def _column_block(value, n: int, name: str, dtype) -> np.ndarray:
         raise InvalidInputError(f"{name}: expected numbers, got dtype {arr.dtype}")
     if arr.dtype.kind == "f":
         if dtype is np.float64:
-            arr = np.ascontiguousarray(arr, dtype=np.float64)
+            arr = exact(arr, F64)
             if not all_finite(arr, arr.shape[1]):
                 raise InvalidInputError(f"{name}: non-finite values")
             return arr
         if not (np.isfinite(arr).all() and (arr == np.round(arr)).all()):
             raise InvalidInputError(f"{name}: expected integers")
-    return np.ascontiguousarray(arr, dtype=dtype)
+    return exact(arr, np.dtype(dtype))
 
 
 def read_mesh_input(source, options: Options) -> PSLG:

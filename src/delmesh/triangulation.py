@@ -21,7 +21,8 @@ from .kernels.sort import hilbert_levels
 
 
 def validate_points(points, name: str = "points") -> np.ndarray:
-    """Return ``points`` as a C-contiguous (n, 2) float64 array, or raise InvalidInputError.
+    """Return ``points`` as a writable C-contiguous (n, 2) float64 array (``points``
+    itself if it is one: the kernels take exactly that type), or raise InvalidInputError.
 
     Accepts any array-like of real numbers with shape (n, 2). NaN and inf are rejected
     with the index of the first offending point.
@@ -38,6 +39,8 @@ def validate_points(points, name: str = "points") -> np.ndarray:
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise InvalidInputError(f"{name}: expected shape (n, 2), got {arr.shape}")
     arr = np.ascontiguousarray(arr, dtype=np.float64)
+    if not arr.flags.writeable:  # (a read-only array is another type to numba)
+        arr = arr.copy()
     if not all_finite(arr, 2):
         finite = np.isfinite(arr).all(axis=1)  # (per row: 6x slower, so only on bad input)
         bad = int(np.flatnonzero(~finite)[0])
