@@ -686,3 +686,45 @@ def test_refine_honours_per_triangle_bounds_where_triangle_does_not():
     bound = src["triangle_max_area"][k, 0]
     assert worst_area_inside(compat.triangulate(src, "ra")) <= bound
     assert worst_area_inside(pypi.triangulate(src, "ra")) > 5 * bound
+
+
+# ---------------------------------------------------------------------------
+# the compat layer's own kernel results (int32, segments with the domain on their right)
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("stem, switches", [("face", "pq33"), ("A", "pcn"), ("double_hex", "pq30a0.5j"),
+                                            ("box", "pc"), ("square_circle_hole", "pqA")])
+def test_compat_results_are_the_native_mesh_in_triangle_layout(stem, switches):
+    """compat.triangulate has the pipeline kernel write PyPI triangle's int32 arrays (and
+    segments reversed) itself: the same mesh as the native path's int64 Grid, with every
+    segment having a triangle of the mesh on its right, as Triangle lists them."""
+    src = pypi.load(str(DATA), stem)
+    ours = compat.triangulate(src, switches)
+    grid = delmesh.triangulate(src, switches)
+    assert ours["triangles"].dtype == np.int32 and ours["segments"].dtype == np.int32
+    assert np.array_equal(ours["vertices"], grid.points)
+    assert np.array_equal(ours["triangles"], grid.cells)
+    assert np.array_equal(ours["segments"], grid.bfaces[:, ::-1])
+    assert np.array_equal(ours["segment_markers"].ravel(), grid.bface_regions)
+    assert np.array_equal(ours["vertex_markers"].ravel(), grid.point_markers)
+    if "n" in switches:
+        assert np.array_equal(ours["neighbors"], grid.neighbors)
+    # domain on the right: the directed edge (b, a) of segment (a, b) belongs to a triangle
+    directed = {(int(t[k]), int(t[(k + 1) % 3])) for t in ours["triangles"] for k in range(3)}
+    assert all((b, a) in directed for a, b in ours["segments"].tolist())
+
+
+def test_compat_inputs_share_one_int32_kernel_signature():
+    """Whatever index dtypes the dict holds, the compat layer's runs reach the pipeline
+    kernel with one compiled signature for its int32 results (another would compile it
+    again: a minute of waiting)."""
+    from delmesh.kernels import pipeline
+    from test_pslg import _signatures_by_index_dtype
+
+    face = pypi.load(str(DATA), "face")
+    variants = [face, {k: (v.astype(np.int64) if v.dtype.kind == "i" else v) for k, v in face.items()},
+                {"vertices": face["vertices"].tolist(), "segments": face["segments"].tolist()}]
+    for d in variants:
+        for switches in ("p", "pq", "pcA", "pq30a5n"):
+            assert len(compat.triangulate(d, switches)["triangles"]) > 0
+    assert len(_signatures_by_index_dtype(pipeline.mesh_pslg, np.int32)) == 1

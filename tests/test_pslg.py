@@ -269,7 +269,8 @@ def test_grid_is_read_only_and_leaves_the_callers_arrays_alone(switches):
 def test_every_input_path_reaches_the_pipeline_kernel_with_the_same_types():
     """The pipeline kernel takes the PSLG's arrays as they are: a float32, Fortran-ordered
     or read-only array (a Grid's, with -r) reaching it would compile it again (a minute
-    of waiting), so PSLG converts them. One compiled signature after all these paths."""
+    of waiting), so PSLG converts them. One compiled signature after all these paths (the
+    int64 one: the compat layer's int32 results are the other, tested in test_compat)."""
     from delmesh.compat import triangle as compat
     from delmesh.kernels import pipeline
 
@@ -290,7 +291,17 @@ def test_every_input_path_reaches_the_pipeline_kernel_with_the_same_types():
     geometry = delmesh.Geometry()
     geometry.add_polygon([(0, 0), (1, 0), (1, 1), (0, 1)])
     delmesh.triangulate(geometry, "pq")
-    assert len(pipeline.mesh_pslg.signatures) == 1
+    assert len(_signatures_by_index_dtype(pipeline.mesh_pslg, np.int64)) == 1
+
+
+def _signatures_by_index_dtype(dispatcher, dtype) -> list:
+    """The compiled signatures of the pipeline kernel whose index_prototype has dtype."""
+    import inspect
+
+    from numba.np.numpy_support import as_dtype
+
+    position = list(inspect.signature(dispatcher.py_func).parameters).index("index_prototype")
+    return [s for s in dispatcher.signatures if as_dtype(s[position].dtype) == np.dtype(dtype)]
 
 
 def test_refining_a_mesh_keeps_its_interface_segments_without_warnings():

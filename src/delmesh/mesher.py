@@ -368,10 +368,12 @@ def run(source, options: Options, *, size=None, unsuitable=None) -> tuple[Grid, 
     return arrays.grid(), report
 
 
-def mesh(source, options: Options, *, size=None, unsuitable=None,
-         with_report: bool = True) -> tuple[MeshArrays, Report | None]:
+def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: bool = True,
+         triangle_layout: bool = False) -> tuple[MeshArrays, Report | None]:
     """As run, but the mesh as fresh arrays (no Grid); without with_report, no Report
-    (None: the stage timings and counts cost a microsecond, noticeable on small inputs)."""
+    (None: the stage timings and counts cost a microsecond, noticeable on small inputs).
+    triangle_layout: the index and marker arrays as PyPI triangle returns them, int32 and
+    bfaces with the domain on their right (not with -r, -u or -C)."""
     report = Report() if with_report else None
     t0 = time.perf_counter()
     if options.refine:
@@ -384,12 +386,19 @@ def mesh(source, options: Options, *, size=None, unsuitable=None,
     if options.user_test and unsuitable is None:
         raise OptionsError("-u needs a test: pass unsuitable=callable (Python API) to triangulate")
     refinement = _refinement(options, size, data.points)
+    if triangle_layout and (options.refine or unsuitable is not None or options.check_consistency):
+        raise ValueError("triangle_layout is not for -r, -u or -C")
     if options.pslg or refinement is not None or unsuitable is not None:
-        arrays = _run_pslg(data, options, report, refinement)
+        arrays = _run_pslg(data, options, report, refinement, triangle_layout)
         if unsuitable is not None:
             arrays = _refine_until_suitable(arrays, options, report, unsuitable, size)
     else:
         arrays = _run_points(data, options, report)
+        if triangle_layout:
+            arrays = arrays._replace(cells=arrays.cells.astype(np.int32), neighbors=arrays.neighbors.astype(np.int32),
+                                     bfaces=arrays.bfaces[:, ::-1].astype(np.int32),
+                                     bface_regions=arrays.bface_regions.astype(np.int32),
+                                     point_markers=arrays.point_markers.astype(np.int32))
     if report is not None:
         report.timings["total"] = time.perf_counter() - t0
         counts = report.counts
@@ -544,7 +553,8 @@ def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report | 
     return mesh
 
 
-def _run_pslg(data: PSLG, options: Options, report: Report | None, refinement: Refinement | None) -> MeshArrays:
+def _run_pslg(data: PSLG, options: Options, report: Report | None, refinement: Refinement | None,
+              triangle_layout: bool = False) -> MeshArrays:
     t1 = time.perf_counter()
     if not options.pslg:
         # a point set: mesh its convex hull, whose edges act as segments (Triangle's rule)
@@ -552,7 +562,7 @@ def _run_pslg(data: PSLG, options: Options, report: Report | None, refinement: R
                     _NO_HOLES, _NO_REGIONS)
     res = constrained_delaunay(data, convex_hull=options.convex_hull or not options.pslg,
                                ignore_holes=options.ignore_holes, refinement=refinement,
-                               progress=PROGRESS.get("callback"))
+                               progress=PROGRESS.get("callback"), triangle_layout=triangle_layout)
     if report is not None:
         counts = report.counts
         if refinement is not None:
@@ -579,7 +589,7 @@ def _finish(options, points, cells, neighbors, bfaces, bface_regions, markers, a
         used = np.zeros(len(points), dtype=bool)
         used[cells.ravel()] = True
     if options.jettison_unused and not used.all():
-        new_number = np.cumsum(used) - 1
+        new_number = (np.cumsum(used) - 1).astype(cells.dtype)  # (int32 in triangle_layout)
         points, attrs, markers = points[used], attrs[used], markers[used]
         cells, bfaces = new_number[cells], new_number[bfaces]
     cell_attributes = None

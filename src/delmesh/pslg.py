@@ -229,13 +229,16 @@ def _run_with_progress(kernel, progress, args):
 
 
 def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes: bool = False,
-                         refinement: Refinement | None = None, progress=None) -> MeshResult:
+                         refinement: Refinement | None = None, progress=None,
+                         triangle_layout: bool = False) -> MeshResult:
     """Constrained Delaunay triangulation of a PSLG, carved, with regions, optionally refined.
 
     convex_hull (-c): keep every triangle of the convex hull (no exterior removal);
     ignore_holes (-O): do not eat holes; progress: None or a callable
     progress(steiner_points, seconds) called every half second while the kernel runs
-    (then in a worker thread, refinement or not).
+    (then in a worker thread, refinement or not); triangle_layout: the index and marker
+    results as PyPI triangle returns them, int32 and bfaces with the domain on their
+    right (else int64, domain on the left).
     Raises DegenerateInputError / InvalidInputError (KeyboardInterrupt if interrupted).
     """
     pts = pslg.points
@@ -247,7 +250,8 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     # (the PSLG's arrays have exact dtypes and C layout, see PSLG: any other combination
     # would compile the kernel again)
     args = (pts, pslg.segments, pslg.segment_markers, pslg.point_markers, pslg.point_attributes, pslg.holes,
-            pslg.regions, bool(convex_hull), bool(ignore_holes), seeds, released) + _goal_arguments(refinement)
+            pslg.regions, bool(convex_hull), bool(ignore_holes), seeds, released) + _goal_arguments(refinement) + (
+                _INT32_ROWS if triangle_layout else _INT64_ROWS, bool(triangle_layout))
     if progress is None:
         # (nobody reads the count, and only a worker is ever asked to stop: the runs
         # without a callback share one flags array)
@@ -278,6 +282,8 @@ _AFTER_RECOVERY = (_pipeline.FINISHED, _pipeline.STAGE_CARVING, _pipeline.STAGE_
 _NO_REFINEMENT = Refinement()
 _NO_SEEDS = np.zeros((0, 4))
 _NO_ROWS = np.zeros(0, dtype=np.int64)
+_INT64_ROWS = np.zeros(0, dtype=np.int64)  # the results' index dtype (a prototype)
+_INT32_ROWS = np.zeros(0, dtype=np.int32)
 _NO_FIELD = np.zeros((0, 0))
 _NO_BOX = np.zeros(4)
 

@@ -62,6 +62,9 @@ def check_exact_range(points: np.ndarray, name: str = "points") -> None:
             f"coordinates to 0")
 
 
+_INT64_ROWS = np.zeros(0, dtype=np.int64)  # the index dtype the kernels return (a prototype)
+
+
 @dataclass(frozen=True, eq=False)
 class PointTriangulation:
     """Delaunay triangulation of a point set in the kernel's half-edge form.
@@ -87,7 +90,7 @@ class PointTriangulation:
     @cached_property
     def _triangles_and_neighbors(self):
         new_id, m = self._numbering
-        return _extract.triangles_and_neighbors(self.tri_vertex, self.twin, new_id, m, self.order)
+        return _extract.triangles_and_neighbors(self.tri_vertex, self.twin, new_id, m, self.order, _INT64_ROWS)
 
     @property
     def triangles(self) -> np.ndarray:

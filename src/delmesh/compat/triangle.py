@@ -40,7 +40,10 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
     # PyPI triangle runs in memory: the switches that suppress an output file leave the
     # matching keys out of the result, as PyPI triangle does: N the vertex keys, E the
     # triangle keys, P the .poly keys (segments, holes, regions).
-    mesh, _ = mesher.mesh(tri, options, with_report=False)  # (fresh arrays, handed out as they are)
+    # (fresh arrays, handed out as they are; in the common case the kernel writes them in
+    # PyPI triangle's int32 layout, saving an astype call per array)
+    fast = options.order == 1 and not (options.edges or options.refine or options.check_consistency)
+    mesh, _ = mesher.mesh(tri, options, with_report=False, triangle_layout=fast)
     points, cells = mesh.points, mesh.cells
     point_markers, point_attributes = mesh.point_markers, mesh.point_attributes
     if options.order == 2:  # six-node triangles; neighbours, edges, segments keep the corners
@@ -56,18 +59,17 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
             out["vertex_attributes"] = point_attributes
         if not options.no_boundary_markers:
             out["vertex_markers"] = _col32(point_markers)
-    # (int64 results: astype makes the int32 copies PyPI triangle returns)
     regions = _rows(tri.get("regions"))
     if not options.no_ele_output:
-        out["triangles"] = cells.astype(np.int32)
+        out["triangles"] = _i32(cells)
         # Triangle adds the regional attribute (-A) only to a PSLG with regions.
         if options.regional_attributes and options.pslg and len(regions) and mesh.cell_attributes is not None:
             out["triangle_attributes"] = mesh.cell_attributes
     if options.neighbors:
-        out["neighbors"] = mesh.neighbors.astype(np.int32)
+        out["neighbors"] = _i32(mesh.neighbors)
     if (options.convex_hull or options.pslg) and not options.no_poly_output:
         # Triangle lists hull segments with the domain on their right.
-        out["segments"] = mesh.bfaces[:, ::-1].astype(np.int32)  # (a C-contiguous copy)
+        out["segments"] = mesh.bfaces if fast else mesh.bfaces[:, ::-1].astype(np.int32)
         if not options.no_boundary_markers:
             out["segment_markers"] = _col32(mesh.bface_regions)
         if options.pslg:
@@ -86,8 +88,9 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
 
 
 def _col32(a: np.ndarray) -> np.ndarray:
-    """An (n,) int64 column as PyPI triangle's (n, 1) int32 (a new array)."""
-    return a.astype(np.int32).reshape(-1, 1)
+    """An (n,) int64 or int32 column as PyPI triangle's (n, 1) int32 (a new array, or a
+    view of the int32 one)."""
+    return _i32(a).reshape(-1, 1)
 
 
 _NO_ROWS = np.zeros((0, 0))

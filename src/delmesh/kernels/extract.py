@@ -31,10 +31,12 @@ def _label(order, v):
 
 
 @kernel
-def triangles_and_neighbors(tri_vertex, twin, new_id, m, order):
-    """(m, 3) int64 triangles with vertices relabelled (see _label), and (m, 3) neighbours."""
-    triangles = np.empty((m, 3), dtype=np.int64)
-    neighbors = np.empty((m, 3), dtype=np.int64)
+def triangles_and_neighbors(tri_vertex, twin, new_id, m, order, index_prototype):
+    """(m, 3) triangles with vertices relabelled (see _label), and (m, 3) neighbours,
+    both of index_prototype's dtype (a (0,) array: int64, or int32 for PyPI triangle's
+    arrays)."""
+    triangles = np.empty((m, 3), dtype=index_prototype.dtype)
+    neighbors = np.empty((m, 3), dtype=index_prototype.dtype)
     for t in range(new_id.shape[0]):
         i = new_id[t]
         if i < 0:
@@ -132,7 +134,8 @@ def duplicates_in_caller_order(order, duplicate_internal):
 
 
 @kernel
-def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker_of_id, point_markers):
+def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker_of_id, point_markers,
+                   domain_on_right):
     """Boundary faces of a carved mesh and Triangle's boundary markers.
 
     A boundary face is a constrained edge with a live triangle on at least one side
@@ -146,8 +149,9 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker
     kept; otherwise a vertex on a boundary face takes its marker, faces with a nonzero
     input marker taking precedence.
 
-    Returns bfaces (k, 2) int64 (oriented with a live triangle on the left) and
-    markers (k,) int64.
+    Returns bfaces (k, 2) (oriented with a live triangle on the left, or with
+    domain_on_right on its right as Triangle lists segments) and markers (k,), of
+    point_markers' dtype.
     """
     # (loops over triangles and their three half-edges: e // 3 and e % 3 per half-edge
     # cost a third of the time on small meshes)
@@ -164,8 +168,9 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker
             if neighbors[i, (k + 2) % 3] < 0 or (edge_mark[e] != 0 and e < twin[e]):
                 is_bface[e] = True
                 count += 1
-    bfaces = np.empty((count, 2), dtype=np.int64)
-    markers = np.empty(count, dtype=np.int64)
+    bfaces = np.empty((count, 2), dtype=point_markers.dtype)
+    markers = np.empty(count, dtype=point_markers.dtype)
+    first = 1 if domain_on_right else 0
     explicit = np.zeros(count, dtype=np.bool_)
     j = 0
     for t in range(new_id.shape[0]):
@@ -176,8 +181,8 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker
             e = 3 * t + k
             if not is_bface[e]:
                 continue
-            bfaces[j, 0] = _label(order, tri_vertex[e])
-            bfaces[j, 1] = _label(order, tri_vertex[3 * t + (k + 1) % 3])
+            bfaces[j, first] = _label(order, tri_vertex[e])
+            bfaces[j, 1 - first] = _label(order, tri_vertex[3 * t + (k + 1) % 3])
             m = marker_of_id[edge_mark[e]]
             explicit[j] = m != 0
             if m == 0 and neighbors[i, (k + 2) % 3] < 0:
@@ -197,7 +202,8 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker
 
 @kernel
 def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, region_attr,
-                 segment_markers, input_points, input_markers, points, attributes):
+                 segment_markers, input_points, input_markers, points, attributes, index_prototype,
+                 domain_on_right):
     """Everything a carved (and refined) mesh hands to the Grid, in one call.
 
     Internal vertex i < n = len(order) is output vertex order[i], later ones keep their
@@ -205,16 +211,18 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
     float64 per slot; segment_markers (s,) int64: the input marker of segment id i + 1;
     input_points (n, 2) float64 and input_markers (n,) int64 in the caller's order;
     points (>= n_points, 2) and attributes (>= n_points, na) float64 in internal
-    numbering (the vertices past n added by the mesher).
+    numbering (the vertices past n added by the mesher). index_prototype (0,) int64 or
+    int32: the dtype of the index and marker results; domain_on_right: bfaces as Triangle
+    lists segments (see boundary_faces).
 
-    Returns triangles (m, 3) int64, neighbors (m, 3) int64, triangle regions (m,)
-    float64, bfaces (k, 2) int64 and their markers (k,) int64 (see boundary_faces), and
-    in output numbering the points
-    (n_points, 2), their markers (n_points,) int64 and attributes (n_points, na).
+    Returns triangles (m, 3), neighbors (m, 3), triangle regions (m,) float64, bfaces
+    (k, 2) and their markers (k,) (see boundary_faces), and in output numbering the
+    points (n_points, 2) float64, their markers (n_points,) and attributes (n_points,
+    na) float64.
     """
     n = order.shape[0]
     new_id, m = number_kept_triangles(tri_vertex, n_tri, keep)
-    triangles, neighbors = triangles_and_neighbors(tri_vertex, twin, new_id, m, order)
+    triangles, neighbors = triangles_and_neighbors(tri_vertex, twin, new_id, m, order, index_prototype)
     out_region = np.empty(m)
     for t in range(n_tri):
         i = new_id[t]
@@ -222,10 +230,10 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
             out_region[i] = region_attr[t]
     marker_of_id = np.zeros(segment_markers.shape[0] + 1, dtype=np.int64)
     marker_of_id[1:] = segment_markers
-    point_markers = np.zeros(n_points, dtype=np.int64)
+    point_markers = np.zeros(n_points, dtype=index_prototype.dtype)
     point_markers[:n] = input_markers
     bfaces, markers = boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker_of_id,
-                                     point_markers)
+                                     point_markers, domain_on_right)
     out_points = np.empty((n_points, 2))
     out_points[:n] = input_points
     out_points[n:] = points[n:n_points]

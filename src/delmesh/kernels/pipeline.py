@@ -50,19 +50,22 @@ N_INFO = 12
 @kernel
 def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes, holes, regions,
               keep_hull, ignore_holes, cell_seeds, released_segments, refine_wanted, min_angle, max_area,
-              use_local_area, max_steiner, no_steiner, conforming, size_field, size_box, progress):
+              use_local_area, max_steiner, no_steiner, conforming, size_field, size_box, index_prototype,
+              domain_on_right, progress):
     """Constrained Delaunay triangulation of a PSLG, carved, optionally refined, extracted.
 
     points (n, 2) float64 (finite, n >= 3; their magnitude range is checked here:
-    STAGE_INPUT); segments (k, 2) int64 caller's vertex numbers (range-checked here) with
-    markers (k,) int64; point_markers (n,) int64; point_attributes (n, na) float64; holes
+    STAGE_INPUT); segments (k, 2) int64 or int32 caller's vertex numbers (range-checked
+    here) with markers (k,) int64 or int32; point_markers (n,) int64 or int32 (int32: PyPI
+    triangle's arrays, taken as they are); point_attributes (n, na) float64; holes
     (h, 2) and regions (r, 4) float64 with finite coordinates (see carve_domain); keep_hull (-c: the hull edges become
     segments, marker 0), ignore_holes (-O); for -r, cell_seeds (m, 4) float64 rows [x,
     y, attribute (NaN: none), max_area (<= 0: none)] at the centroids of the input
     mesh's triangles (what no seed reaches is a hole) and released_segments (q,) int64
     the segment rows that are constraints only to rebuild that mesh (freed before
     refinement); refine_wanted and the goals min_angle ... size_box, progress as in
-    refine.refine_carved.
+    refine.refine_carved; index_prototype (0,) int64 or int32 and domain_on_right as in
+    extract.extract_mesh (the results' index dtype and segment orientation).
 
     Returns (info (N_INFO,) int64 (INFO_* fields; INFO_STAGE FINISHED, or the stage that
     stopped), demand (float: triangles the area bounds ask for), then extract_mesh's
@@ -70,12 +73,17 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
     float64, bfaces (b, 2), bface markers (b,), points (N, 2), point
     markers (N,), point attributes (N, na)), all empty if a stage stopped.
     """
+    # (the stages take int64; converting int32 input here costs a loop, in Python an
+    # astype call per array)
+    segments = np.asarray(segments, dtype=np.int64)
+    segment_markers = np.asarray(segment_markers, dtype=np.int64)
+    point_markers = np.asarray(point_markers, dtype=np.int64)
     n = points.shape[0]
     na = point_attributes.shape[1]
     info = np.zeros(N_INFO, dtype=np.int64)
     if not in_exact_range(points):
         info[INFO_STAGE] = STAGE_INPUT
-        return (info, 0.0) + _nothing(na)
+        return (info, 0.0) + _nothing(na, index_prototype)
     (order, tv, tw, mk, n_tri, n_duplicates, points_all, n_points, crossing_ids, segs, seg_index, drops,
      delaunay_status, segment_status) = triangulate_pslg(points, hilbert_levels(n), segments)
     info[INFO_SEGMENT_STATUS] = segment_status
@@ -88,10 +96,10 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
     if segment_status != OK:
         info[INFO_STAGE] = STAGE_SEGMENTS
         info[INFO_WHICH] = drops[0]
-        return (info, 0.0) + _nothing(na)
+        return (info, 0.0) + _nothing(na, index_prototype)
     if delaunay_status != 0:
         info[INFO_STAGE] = STAGE_DELAUNAY
-        return (info, 0.0) + _nothing(na)
+        return (info, 0.0) + _nothing(na, index_prototype)
     seg_markers = np.empty(segs.shape[0], dtype=np.int64)
     for i in range(segs.shape[0]):
         seg_markers[i] = segment_markers[seg_index[i]]
@@ -105,7 +113,7 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
         info[INFO_STAGE] = STAGE_CARVING
         info[INFO_CODE] = code
         info[INFO_WHICH] = which
-        return (info, 0.0) + _nothing(na)
+        return (info, 0.0) + _nothing(na, index_prototype)
     if cell_seeds.shape[0]:
         _apply_cell_seeds(points_xy, tv, tw, n_tri, cell_seeds, state, region_attr, region_area)
     if released_segments.shape[0]:
@@ -135,12 +143,13 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
         info[INFO_REFINE_STATUS] = refine_status
         if refine_status != DONE and refine_status != STEINER_LIMIT:  # the limit: only a warning
             info[INFO_STAGE] = STAGE_REFINEMENT
-            return (info, demand) + _nothing(na)
+            return (info, demand) + _nothing(na, index_prototype)
         keep = _alive(live, n_tri)  # (refine's LIVE is carving's ALIVE)
     else:
         keep = _alive(state, n_tri)
     return (info, demand) + extract_mesh(tv, tw, mk, n_tri, keep, order, n_points, region_attr, seg_markers,
-                                         points, point_markers, points_all, attrs)
+                                         points, point_markers, points_all, attrs, index_prototype,
+                                         domain_on_right)
 
 
 @kernel
@@ -153,11 +162,11 @@ def _alive(states, n_tri):
 
 
 @kernel
-def _nothing(na):
+def _nothing(na, index_prototype):
     """extract_mesh's results for no mesh (a stage stopped)."""
-    empty3 = np.zeros((0, 3), dtype=np.int64)
-    empty2 = np.zeros((0, 2), dtype=np.int64)
-    empty = np.zeros(0, dtype=np.int64)
+    empty3 = np.zeros((0, 3), dtype=index_prototype.dtype)
+    empty2 = np.zeros((0, 2), dtype=index_prototype.dtype)
+    empty = np.zeros(0, dtype=index_prototype.dtype)
     return (empty3, empty3, np.zeros(0), empty2, empty, np.zeros((0, 2)), empty,
             np.zeros((0, na)))
 
@@ -225,7 +234,7 @@ def mesh_points(points, levels, point_markers):
                 np.full(n, -1, dtype=np.int64), 0)
     duplicate_of, n_duplicates = duplicates_in_caller_order(order, dup_internal)
     new_id, m = number_kept_triangles(tv, n_tri, np.ones(n_tri, dtype=np.bool_))
-    triangles, neighbors = triangles_and_neighbors(tv, tw, new_id, m, order)
+    triangles, neighbors = triangles_and_neighbors(tv, tw, new_id, m, order, np.empty(0, dtype=np.int64))
     hull = hull_in_caller_order(tv, tw, n_tri, order)
     h = hull.shape[0]
     bfaces = np.empty((h, 2), dtype=np.int64)
