@@ -714,10 +714,11 @@ def test_compat_results_are_the_native_mesh_in_triangle_layout(stem, switches):
     assert all((b, a) in directed for a, b in ours["segments"].tolist())
 
 
-def test_compat_inputs_share_one_int32_kernel_signature():
+def test_compat_inputs_share_two_int32_kernel_signatures():
     """Whatever index dtypes the dict holds, the compat layer's runs reach the pipeline
-    kernel with one compiled signature for its int32 results (another would compile it
-    again: a minute of waiting)."""
+    kernel with one of two compiled signatures for its int32 results: PyPI triangle's
+    int32 arrays as they are, or anything else converted to int64 (another signature
+    would compile the kernel again: a minute of waiting)."""
     from delmesh.kernels import pipeline
     from test_pslg import _signatures_by_index_dtype
 
@@ -727,4 +728,4 @@ def test_compat_inputs_share_one_int32_kernel_signature():
     for d in variants:
         for switches in ("p", "pq", "pcA", "pq30a5n"):
             assert len(compat.triangulate(d, switches)["triangles"]) > 0
-    assert len(_signatures_by_index_dtype(pipeline.mesh_pslg, np.int32)) == 1
+    assert len(_signatures_by_index_dtype(pipeline.mesh_pslg, np.int32)) == 2

@@ -99,14 +99,15 @@ def make_options(switches: str | Sequence[str] | Options = "", **overrides: Any)
     return opts
 
 
-def read_input(source) -> PSLG:
+def read_input(source, int32_as_given: bool = False) -> PSLG:
     """Turn any accepted input into a PSLG (a point set is a PSLG without segments).
 
     source: (n, 2) array-like of points; a dict with the PyPI-triangle keys
     ``vertices`` (+ optional ``vertex_markers``, ``vertex_attributes``, ``segments``,
     ``segment_markers``, ``holes``, ``regions``); a Geometry; or a path to a Triangle
     ``.node`` or ``.poly`` file (a path without extension: ``.poly`` if it exists, else
-    ``.node``).
+    ``.node``). int32_as_given: a dict's PyPI-triangle int32 markers and segments are
+    kept as they are (see _int32_as_given), for the pipeline kernel only.
     """
     if isinstance(source, dict):
         if "vertices" not in source:
@@ -118,15 +119,8 @@ def read_input(source) -> PSLG:
         attrs = source.get("vertex_attributes")
         attrs = (np.zeros((n, 0)) if attrs is None
                  else _column_block(attrs, n, "vertex_attributes", np.float64))
-        markers = _marker_column(source.get("vertex_markers"), n, "vertex_markers")
-        segments = source.get("segments")
-        if segments is None:
-            segments, seg_markers = _NO_SEGMENTS, _NO_MARKERS
-            if source.get("segment_markers") is not None:  # markers without segments: an error
-                _marker_column(source["segment_markers"], 0, "segment_markers")  # (unless empty)
-        else:
-            segments = _index_block(segments, "segments", 2)
-            seg_markers = _marker_column(source.get("segment_markers"), len(segments), "segment_markers")
+        given = _int32_as_given(source, n) if int32_as_given else None
+        markers, segments, seg_markers = given if given is not None else _markers_and_segments(source, n)
         holes = source.get("holes")
         holes = _NO_HOLES if holes is None else _float_rows(holes, "holes", 2)
         regions = source.get("regions")
@@ -167,6 +161,40 @@ def read_input(source) -> PSLG:
         )
     pts = validate_points(source)
     return _points_only(pts, np.zeros((len(pts), 0)), np.zeros(len(pts), np.int64))
+
+
+def _markers_and_segments(source: dict, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A dict's vertex markers (n,), segments (k, 2) and segment markers (k,), int64."""
+    markers = _marker_column(source.get("vertex_markers"), n, "vertex_markers")
+    segments = source.get("segments")
+    if segments is None:
+        if source.get("segment_markers") is not None:  # markers without segments: an error
+            _marker_column(source["segment_markers"], 0, "segment_markers")  # (unless empty)
+        return markers, _NO_SEGMENTS, _NO_MARKERS
+    segments = _index_block(segments, "segments", 2)
+    return markers, segments, _marker_column(source.get("segment_markers"), len(segments), "segment_markers")
+
+
+I32 = np.dtype(np.int32)
+
+
+def _int32_as_given(source: dict, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """PyPI triangle's int32 vertex_markers (n, 1), segments (k >= 1, 2) and
+    segment_markers (k, 1) as (n,), (k, 2), (k,) views, if the dict holds all three as
+    such writable C-contiguous arrays; else None. The pipeline kernel has a signature for
+    them (and checks the segments' vertex numbers): an astype copy per array cost more
+    than the rest of the dict's validation."""
+    markers, segments, seg_markers = source.get("vertex_markers"), source.get("segments"), source.get("segment_markers")
+    for arr in (markers, segments, seg_markers):
+        if type(arr) is not np.ndarray or arr.dtype is not I32:
+            return None
+        flags = arr.flags
+        if not (flags.c_contiguous and flags.writeable):
+            return None
+    k = len(segments)
+    if k == 0 or markers.shape != (n, 1) or segments.shape != (k, 2) or seg_markers.shape != (k, 1):
+        return None
+    return markers.reshape(n), segments, seg_markers.reshape(k)
 
 
 # Absent PSLG entries (shared: nothing can be written into an empty array).
@@ -380,7 +408,7 @@ def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: b
         data = read_mesh_input(source, options)
         options = options.replace(pslg=True)
     else:
-        data = read_input(source)
+        data = read_input(source, int32_as_given=triangle_layout and options.pslg)
     if report is not None:
         report.timings["input"] = time.perf_counter() - t0
     if options.user_test and unsuitable is None:

@@ -39,6 +39,9 @@ class PSLG(NamedTuple):
     Hole and region coordinates are finite (every producer checks them). Every array
     writable and C-contiguous with exactly these dtypes: the pipeline kernel takes them
     as they are (another dtype, layout or a read-only array would compile it again).
+    The one exception: point_markers, segments and segment_markers may be int32 all
+    three (a PyPI-triangle dict's arrays as given, for the compat layer; the kernel has
+    a signature for them).
     Build it with make_pslg, which converts what is not so; the tuple itself is for
     producers whose arrays are exact already (the dict reader: a NamedTuple, because
     on small inputs the dataclass with its conversions cost a microsecond a run).
