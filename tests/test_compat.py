@@ -729,3 +729,26 @@ def test_compat_inputs_share_two_int32_kernel_signatures():
         for switches in ("p", "pq", "pcA", "pq30a5n"):
             assert len(compat.triangulate(d, switches)["triangles"]) > 0
     assert len(_signatures_by_index_dtype(pipeline.mesh_pslg, np.int32)) == 2
+
+
+@pytest.mark.parametrize("where, value, message", [
+    ("vertices", np.nan, "vertices: point 5 has a non-finite coordinate"),
+    ("vertices", np.inf, "vertices: point 5 has a non-finite coordinate"),
+    ("holes", np.nan, "holes: non-finite coordinates"),
+    ("regions", -np.inf, "regions: non-finite coordinates"),
+    ("vertices", 1e-300, "coordinates range in magnitude"),
+])
+@pytest.mark.parametrize("switches", ["p", "pq30", "pcA"])
+def test_bad_coordinates_in_a_pypi_dict_are_named(where, value, message, switches):
+    """The compat layer leaves the finiteness checks of a PSLG dict's vertices, holes and
+    regions to the pipeline kernel (and its int32 arrays as they are): bad coordinates
+    still raise InvalidInputError naming them, as on the native path."""
+    d = pypi.load(str(DATA), "face")
+    d["regions"] = np.array([[0.5, 0.5, 1.0, 0.0]])
+    rows = d[where] = d[where].copy()
+    rows[-1 if where != "vertices" else 5, 1] = value
+    if value == 1e-300:
+        rows[5, 0] = 0.0
+    for call in (lambda: compat.triangulate(d, switches), lambda: delmesh.triangulate(d, switches)):
+        with pytest.raises(delmesh.InvalidInputError, match=message):
+            call()

@@ -99,32 +99,34 @@ def make_options(switches: str | Sequence[str] | Options = "", **overrides: Any)
     return opts
 
 
-def read_input(source, int32_as_given: bool = False) -> PSLG:
+def read_input(source, for_pipeline: bool = False) -> PSLG:
     """Turn any accepted input into a PSLG (a point set is a PSLG without segments).
 
     source: (n, 2) array-like of points; a dict with the PyPI-triangle keys
     ``vertices`` (+ optional ``vertex_markers``, ``vertex_attributes``, ``segments``,
     ``segment_markers``, ``holes``, ``regions``); a Geometry; or a path to a Triangle
     ``.node`` or ``.poly`` file (a path without extension: ``.poly`` if it exists, else
-    ``.node``). int32_as_given: a dict's PyPI-triangle int32 markers and segments are
-    kept as they are (see _int32_as_given), for the pipeline kernel only.
+    ``.node``). for_pipeline: the PSLG goes to the pipeline kernel as it is (the compat
+    layer's runs), which checks a dict's vertices, holes and regions for non-finite
+    coordinates itself, and takes its PyPI-triangle int32 markers and segments as
+    they are (see _int32_as_given); those checks and copies are skipped here.
     """
     if isinstance(source, dict):
         if "vertices" not in source:
             raise InvalidInputError("input dict needs a 'vertices' entry")
         # (the common input of small runs: absent entries are shared empty arrays, and
         # the PSLG is built from exact arrays as they are, see PSLG)
-        pts = validate_points(source["vertices"], "vertices")
+        pts = validate_points(source["vertices"], "vertices", check_finite=not for_pipeline)
         n = len(pts)
         attrs = source.get("vertex_attributes")
         attrs = (np.zeros((n, 0)) if attrs is None
                  else _column_block(attrs, n, "vertex_attributes", np.float64))
-        given = _int32_as_given(source, n) if int32_as_given else None
+        given = _int32_as_given(source, n) if for_pipeline else None
         markers, segments, seg_markers = given if given is not None else _markers_and_segments(source, n)
         holes = source.get("holes")
-        holes = _NO_HOLES if holes is None else _float_rows(holes, "holes", 2)
+        holes = _NO_HOLES if holes is None else _float_rows(holes, "holes", 2, not for_pipeline)
         regions = source.get("regions")
-        regions = _NO_REGIONS if regions is None else _float_rows(regions, "regions", 4)
+        regions = _NO_REGIONS if regions is None else _float_rows(regions, "regions", 4, not for_pipeline)
         return PSLG(pts, markers, attrs, segments, seg_markers, holes, regions)
     # (the dict is the common case: tested first, before the imports the others need)
     from .io import triangle_files as tf
@@ -228,9 +230,9 @@ def _index_block(value, name: str, width: int) -> np.ndarray:
     return exact(arr, I64)
 
 
-def _float_rows(value, name: str, width: int) -> np.ndarray:
+def _float_rows(value, name: str, width: int, check_finite: bool = True) -> np.ndarray:
     """(r, width) float64 rows, writable and C-contiguous; (r, 3) regions get max_area -1
-    (none)."""
+    (none). With check_finite, non-finite coordinates (the first two columns) raise."""
     arr = np.asarray(value, dtype=np.float64)
     if arr.size == 0:
         return np.zeros((0, width))
@@ -242,7 +244,7 @@ def _float_rows(value, name: str, width: int) -> np.ndarray:
         raise InvalidInputError(f"{name}: expected shape (r, {width}), got {arr.shape}")
     arr = exact(arr, F64)
     # (point sets ignore holes and regions, but non-finite ones are bad input all the same)
-    if not all_finite(arr, 2):
+    if check_finite and not all_finite(arr, 2):
         raise InvalidInputError(f"{name}: non-finite coordinates")
     return arr
 
@@ -408,7 +410,7 @@ def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: b
         data = read_mesh_input(source, options)
         options = options.replace(pslg=True)
     else:
-        data = read_input(source, int32_as_given=triangle_layout and options.pslg)
+        data = read_input(source, for_pipeline=triangle_layout and options.pslg)
     if report is not None:
         report.timings["input"] = time.perf_counter() - t0
     if options.user_test and unsuitable is None:

@@ -20,7 +20,8 @@ from .kernels import carve as _carve
 from .kernels import constrain as _constrain
 from .kernels import pipeline as _pipeline
 from .kernels import refine as _refine
-from .triangulation import check_exact_range, check_triangulable, raise_for_delaunay_status
+from .kernels.inputs import all_finite
+from .triangulation import check_exact_range, check_triangulable, raise_for_delaunay_status, validate_points
 
 
 HELPER_MARKER = -(2**62)  # segment marker of -r scaffolding edges (see mesher.read_mesh_input)
@@ -295,6 +296,12 @@ def _raise_for_stage(info: list[int], demand: float, pslg: PSLG) -> None:
     """Turn the stage that stopped mesh_pslg (info, see kernels/pipeline.py) into an exception."""
     stage = info[_pipeline.INFO_STAGE]
     if stage == _pipeline.STAGE_INPUT:
+        # (non-finite input reaches the kernel only from the dict reader's pipeline path,
+        # which leaves those checks to it: the vertices are a dict's)
+        validate_points(pslg.points, "vertices")  # raises, naming the first non-finite point
+        for name, rows in (("holes", pslg.holes), ("regions", pslg.regions)):
+            if not all_finite(rows, 2):
+                raise InvalidInputError(f"{name}: non-finite coordinates")
         check_exact_range(pslg.points)  # raises, with the magnitudes
     if stage == _pipeline.STAGE_SEGMENTS:
         if info[_pipeline.INFO_SEGMENT_STATUS] == _constrain.SEGMENT_OUT_OF_RANGE:

@@ -20,12 +20,13 @@ from .kernels.inputs import EXACT_RANGE, all_finite, in_exact_range, magnitude_r
 from .kernels.sort import hilbert_levels
 
 
-def validate_points(points, name: str = "points") -> np.ndarray:
+def validate_points(points, name: str = "points", check_finite: bool = True) -> np.ndarray:
     """Return ``points`` as a writable C-contiguous (n, 2) float64 array (``points``
     itself if it is one: the kernels take exactly that type), or raise InvalidInputError.
 
     Accepts any array-like of real numbers with shape (n, 2). NaN and inf are rejected
-    with the index of the first offending point.
+    with the index of the first offending point (without check_finite, not looked for:
+    for callers whose kernel checks them).
     """
     try:
         arr = np.asarray(points)
@@ -41,7 +42,7 @@ def validate_points(points, name: str = "points") -> np.ndarray:
     arr = np.ascontiguousarray(arr, dtype=np.float64)
     if not arr.flags.writeable:  # (a read-only array is another type to numba)
         arr = arr.copy()
-    if not all_finite(arr, 2):
+    if check_finite and not all_finite(arr, 2):
         finite = np.isfinite(arr).all(axis=1)  # (per row: 6x slower, so only on bad input)
         bad = int(np.flatnonzero(~finite)[0])
         raise InvalidInputError(

@@ -47,3 +47,22 @@ def in_exact_range(points):
     apart (see magnitude_range)."""
     small, big = magnitude_range(points)
     return not (big > 0.0 and big / small > EXACT_RANGE)
+
+
+# codes of input_status
+INPUT_OK = 0
+NON_FINITE_POINT = 1
+NON_FINITE_SEED = 2  # a hole or region point
+BEYOND_EXACT_RANGE = 3
+
+
+@kernel
+def input_status(points, holes, regions):
+    """INPUT_OK, or why the pipeline cannot take the (n, 2) float64 points with (h, 2)
+    holes and (r, 4) region rows: a non-finite point, hole or region coordinate, or
+    point magnitudes too far apart (see in_exact_range)."""
+    if not all_finite(points, 2):
+        return NON_FINITE_POINT
+    if not (all_finite(holes, 2) and all_finite(regions, 2)):
+        return NON_FINITE_SEED
+    return INPUT_OK if in_exact_range(points) else BEYOND_EXACT_RANGE

@@ -19,7 +19,7 @@ from .constrain import OK, triangulate_pslg
 from .delaunay import triangulate_in_hilbert_order
 from .extract import (duplicates_in_caller_order, extract_mesh, hull_in_caller_order, number_kept_triangles,
                       triangles_and_neighbors)
-from .inputs import in_exact_range
+from .inputs import INPUT_OK, input_status
 from .refine import DONE, STEINER_LIMIT, refine_carved
 from .sort import hilbert_levels
 
@@ -29,13 +29,13 @@ STAGE_SEGMENTS = 1  # segment range check or recovery failed (INFO_SEGMENT_STATU
 STAGE_DELAUNAY = 2  # the points cannot be triangulated (INFO_DELAUNAY_STATUS)
 STAGE_CARVING = 3  # a hole or region point is misplaced, or nothing is left (INFO_CODE, INFO_WHICH)
 STAGE_REFINEMENT = 4  # refinement stopped (INFO_REFINE_STATUS; INFO_DEMAND in demand)
-STAGE_INPUT = 5  # the points' magnitudes lie too far apart for exact arithmetic
+STAGE_INPUT = 5  # input_status is not INPUT_OK (INFO_CODE): non-finite, or beyond the exact range
 
 # Layout of the (N_INFO,) int64 info record.
 INFO_STAGE = 0
 INFO_SEGMENT_STATUS = 1
 INFO_DELAUNAY_STATUS = 2
-INFO_CODE = 3  # carving's code
+INFO_CODE = 3  # carving's code (or input_status's, STAGE_INPUT)
 INFO_WHICH = 4  # the offending segment row; hole, or n_holes + region index (carving)
 INFO_DUPLICATES = 5  # duplicate points merged
 INFO_ZERO_SEGMENTS = 6  # zero-length segments dropped, and the first one's row
@@ -54,12 +54,12 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
               domain_on_right, progress):
     """Constrained Delaunay triangulation of a PSLG, carved, optionally refined, extracted.
 
-    points (n, 2) float64 (finite, n >= 3; their magnitude range is checked here:
+    points (n, 2) float64 (n >= 3), holes (h, 2) and regions (r, 4) float64 (see
+    carve_domain), all checked here (finite, magnitudes: inputs.input_status,
     STAGE_INPUT); segments (k, 2) int64 or int32 caller's vertex numbers (range-checked
     here) with markers (k,) int64 or int32; point_markers (n,) int64 or int32 (int32: PyPI
-    triangle's arrays, taken as they are); point_attributes (n, na) float64; holes
-    (h, 2) and regions (r, 4) float64 with finite coordinates (see carve_domain); keep_hull (-c: the hull edges become
-    segments, marker 0), ignore_holes (-O); for -r, cell_seeds (m, 4) float64 rows [x,
+    triangle's arrays, taken as they are); point_attributes (n, na) float64; keep_hull
+    (-c: the hull edges become segments, marker 0), ignore_holes (-O); for -r, cell_seeds (m, 4) float64 rows [x,
     y, attribute (NaN: none), max_area (<= 0: none)] at the centroids of the input
     mesh's triangles (what no seed reaches is a hole) and released_segments (q,) int64
     the segment rows that are constraints only to rebuild that mesh (freed before
@@ -81,8 +81,10 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
     n = points.shape[0]
     na = point_attributes.shape[1]
     info = np.zeros(N_INFO, dtype=np.int64)
-    if not in_exact_range(points):
+    status = input_status(points, holes, regions)
+    if status != INPUT_OK:
         info[INFO_STAGE] = STAGE_INPUT
+        info[INFO_CODE] = status
         return (info, 0.0) + _nothing(na, index_prototype)
     (order, tv, tw, mk, n_tri, n_duplicates, points_all, n_points, crossing_ids, segs, seg_index, drops,
      delaunay_status, segment_status) = triangulate_pslg(points, hilbert_levels(n), segments)
