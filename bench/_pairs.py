@@ -11,10 +11,12 @@ def alternate(ours: Callable, theirs: Callable, repeats: int):
     """Run ours() and theirs() alternately; return (our times, their times, per-run
     ratios, our last result, their last result).
 
-    A small case (a pair of calls under 10 ms) gets an untimed pair first (caches,
-    allocator), then enough pairs to be timed for about 0.3 s: three calls of 0.1 ms
-    each measured mostly the noise of this shared machine. A large case counts its
-    first pair as the first of ``repeats`` runs.
+    The first pair is untimed: it may load compiled code (a kernel signature not used
+    before in this process takes ~0.1 s to load from numba's cache, which made a 70 us
+    case look large). A small case (a pair of calls under 10 ms) gets a second untimed
+    pair (caches, allocator), then enough pairs to be timed for about 0.3 s: three
+    calls of 0.1 ms each measured mostly the noise of this shared machine. A large case
+    counts its second pair as the first of ``repeats`` runs.
     """
     ours_s, theirs_s, ratios = [], [], []
 
@@ -26,6 +28,7 @@ def alternate(ours: Callable, theirs: Callable, repeats: int):
         t2 = time.perf_counter()
         return a, b, t1 - t0, t2 - t1
 
+    pair()
     out, ref, t_ours, t_theirs = pair()
     if t_ours + t_theirs > 0.01:
         ours_s.append(t_ours)

@@ -90,7 +90,8 @@ def _demangled(symbol: str) -> str:
 def read_profile(profile: str, address_map: str | None = None) -> tuple[list[str], dict[tuple[str, str], list[int]]]:
     """Self cost per (where, function) from a callgrind profile: (event names, costs).
 
-    where is the source file of the code (that of inlined code where callgrind knows it).
+    where is the source file of the code (that of inlined code where callgrind knows it),
+    or for code without one the object file it lies in ("???" for numba's JIT code).
     With an address map (a --dump-instr=yes profile), compiled code without a name
     (numba's) is attributed to the mapped function starting at or below it.
     """
@@ -102,8 +103,8 @@ def read_profile(profile: str, address_map: str | None = None) -> tuple[list[str
             mapped.append(name.strip())
     events: list[str] = []
     n_positions = 1
-    names: dict[tuple[str, str], str] = {}  # (fn or fl, id) -> name: callgrind's name compression
-    current = {"fl": "?", "fi": "?", "fn": "?"}
+    names: dict[tuple[str, str], str] = {}  # (fn, fl or ob, id) -> name: callgrind's name compression
+    current = {"fl": "?", "fi": "?", "fn": "?", "ob": "???"}
     address = 0
     skip = False
     costs: dict[tuple[str, str], list[int]] = {}
@@ -112,14 +113,17 @@ def read_profile(profile: str, address_map: str | None = None) -> tuple[list[str
             n_positions = len(line.split()) - 1
         elif line.startswith("events:"):
             events = line.split()[1:]
-        elif re.match(r"c?(fl|fi|fe|fn)=", line):
+        elif re.match(r"c?(fl|fi|fe|fn|ob)=", line):
             kind, _, value = line.rstrip("\n").partition("=")
             m = re.match(r"\((\d+)\)(?: (.*))?", value)
-            space = "fn" if kind in ("fn", "cfn") else "fl"  # files (fl, fi, fe, cfi, cfl) share ids
+            # files (fl, fi, fe, cfi, cfl) share ids, as do objects (ob, cob)
+            space = "fn" if kind in ("fn", "cfn") else "ob" if kind in ("ob", "cob") else "fl"
             if m and m.group(2):
                 names[(space, m.group(1))] = m.group(2)
             name = names.get((space, m.group(1)), m.group(1)) if m else value
-            if kind in ("fi", "fe"):
+            if kind == "ob":
+                current["ob"] = name
+            elif kind in ("fi", "fe"):
                 current["fi"] = name  # costs of inlined code are the inlined file's
             elif kind in ("fl", "fn"):
                 current[kind] = name
@@ -141,7 +145,8 @@ def read_profile(profile: str, address_map: str | None = None) -> tuple[list[str
                 i = bisect.bisect_right(starts, address) - 1
                 function = "delmesh " + mapped[i] if i >= 0 and address - starts[i] < 200_000 else \
                     "compiled code (unmapped)"
-            key = (current["fi"], function)
+            # (numpy's C code has no source files either: its object file tells it apart)
+            key = (current["fi"] if "???" not in current["fi"] else current["ob"], function)
             row = costs.setdefault(key, [0] * len(events))
             for i, v in enumerate(tokens[n_positions:]):
                 row[i] += int(v)
@@ -149,9 +154,11 @@ def read_profile(profile: str, address_map: str | None = None) -> tuple[list[str
 
 
 def category(location: str) -> str:
-    """Where code lives, from its source file as callgrind names it ("???": none)."""
+    """Where code lives, from its source or object file as read_profile names it."""
     if "???" in location:
         return "delmesh: numba-compiled code"
+    if "numpy" in location:
+        return "numpy's C code (both)"
     if "triangle.c" in location:
         return "Triangle: C"
     if "core.c" in location:

@@ -714,6 +714,23 @@ def test_compat_results_are_the_native_mesh_in_triangle_layout(stem, switches):
     assert all((b, a) in directed for a, b in ours["segments"].tolist())
 
 
+@pytest.mark.parametrize("switches", ["c", "cn", "q", "cq30n", "cj"])
+def test_compat_point_set_results_are_the_native_mesh_in_triangle_layout(switches):
+    """Point sets: without refinement they skip the PSLG pipeline (int64 results the
+    compat layer converts), with -q they go through it (int32 from the kernel); either
+    way the same mesh as the native path, segments with the domain on their right."""
+    pts = np.random.default_rng(5).random((60, 2))
+    ours, grid = compat.triangulate({"vertices": pts}, switches), delmesh.triangulate(pts, switches)
+    assert ours["triangles"].dtype == np.int32 and np.array_equal(ours["triangles"], grid.cells)
+    assert np.array_equal(ours["vertex_markers"].ravel(), grid.point_markers)
+    if "n" in switches:
+        assert ours["neighbors"].dtype == np.int32 and np.array_equal(ours["neighbors"], grid.neighbors)
+    if "c" in switches:
+        assert ours["segments"].dtype == np.int32 and np.array_equal(ours["segments"], grid.bfaces[:, ::-1])
+        directed = {(int(t[k]), int(t[(k + 1) % 3])) for t in ours["triangles"] for k in range(3)}
+        assert all((b, a) in directed for a, b in ours["segments"].tolist())
+
+
 def test_compat_inputs_share_two_int32_kernel_signatures():
     """Whatever index dtypes the dict holds, the compat layer's runs reach the pipeline
     kernel with one of two compiled signatures for its int32 results: PyPI triangle's

@@ -402,8 +402,9 @@ def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: b
          triangle_layout: bool = False) -> tuple[MeshArrays, Report | None]:
     """As run, but the mesh as fresh arrays (no Grid); without with_report, no Report
     (None: the stage timings and counts cost a microsecond, noticeable on small inputs).
-    triangle_layout: the index and marker arrays as PyPI triangle returns them, int32 and
-    bfaces with the domain on their right (not with -r, -u or -C)."""
+    triangle_layout: the PSLG pipeline's index and marker arrays as PyPI triangle returns
+    them, int32 and bfaces with the domain on their right (not with -r, -u or -C; a
+    point set without refinement still gets int64 arrays, bfaces as usual)."""
     report = Report() if with_report else None
     t0 = time.perf_counter()
     if options.refine:
@@ -423,12 +424,7 @@ def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: b
         if unsuitable is not None:
             arrays = _refine_until_suitable(arrays, options, report, unsuitable, size)
     else:
-        arrays = _run_points(data, options, report)
-        if triangle_layout:
-            arrays = arrays._replace(cells=arrays.cells.astype(np.int32), neighbors=arrays.neighbors.astype(np.int32),
-                                     bfaces=arrays.bfaces[:, ::-1].astype(np.int32),
-                                     bface_regions=arrays.bface_regions.astype(np.int32),
-                                     point_markers=arrays.point_markers.astype(np.int32))
+        arrays = _run_points(data, options, report)  # (int64: triangle_layout is the pipeline's)
     if report is not None:
         report.timings["total"] = time.perf_counter() - t0
         counts = report.counts

@@ -45,6 +45,7 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
     fast = options.order == 1 and not (options.edges or options.refine or options.check_consistency)
     mesh, _ = mesher.mesh(tri, options, with_report=False, triangle_layout=fast)
     points, cells = mesh.points, mesh.cells
+    laid_out = cells.dtype == np.int32  # (the PSLG pipeline's: point sets come as int64)
     point_markers, point_attributes = mesh.point_markers, mesh.point_attributes
     if options.order == 2:  # six-node triangles; neighbours, edges, segments keep the corners
         from ..second_order import to_second_order
@@ -69,7 +70,7 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
         out["neighbors"] = _i32(mesh.neighbors)
     if (options.convex_hull or options.pslg) and not options.no_poly_output:
         # Triangle lists hull segments with the domain on their right.
-        out["segments"] = mesh.bfaces if fast else mesh.bfaces[:, ::-1].astype(np.int32)
+        out["segments"] = mesh.bfaces if laid_out else mesh.bfaces[:, ::-1].astype(np.int32)
         if not options.no_boundary_markers:
             out["segment_markers"] = _col32(mesh.bface_regions)
         if options.pslg:
