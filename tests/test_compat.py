@@ -692,14 +692,28 @@ def test_refine_honours_per_triangle_bounds_where_triangle_does_not():
 # the compat layer's own kernel results (int32, segments with the domain on their right)
 # ---------------------------------------------------------------------------
 
+def _square_with_a_vertex_in_its_hole() -> dict:
+    """A square with a square hole and a loose vertex inside the hole (-j drops it)."""
+    outer = [[0, 0], [4, 0], [4, 4], [0, 4]]
+    inner = [[1, 1], [3, 1], [3, 3], [1, 3]]
+    ring = lambda k: [[k + i, k + (i + 1) % 4] for i in range(4)]  # noqa: E731
+    return {"vertices": np.array(outer + inner + [[2.0, 2.0]]), "vertex_markers": np.zeros((9, 1), np.int32),
+            "segments": np.array(ring(0) + ring(4), np.int32), "segment_markers": np.ones((8, 1), np.int32),
+            "holes": np.array([[2.5, 1.5]])}
+
+
 @pytest.mark.parametrize("stem, switches", [("face", "pq33"), ("A", "pcn"), ("double_hex", "pq30a0.5j"),
-                                            ("box", "pc"), ("square_circle_hole", "pqA")])
+                                            ("box", "pc"), ("square_circle_hole", "pqA"),
+                                            ("hole with a vertex", "pj"), ("hole with a vertex", "pq30jn")])
 def test_compat_results_are_the_native_mesh_in_triangle_layout(stem, switches):
     """compat.triangulate has the pipeline kernel write PyPI triangle's int32 arrays (and
     segments reversed) itself: the same mesh as the native path's int64 Grid, with every
-    segment having a triangle of the mesh on its right, as Triangle lists them."""
-    src = pypi.load(str(DATA), stem)
+    segment having a triangle of the mesh on its right, as Triangle lists them (also
+    after -j renumbers the vertices)."""
+    src = _square_with_a_vertex_in_its_hole() if stem == "hole with a vertex" else pypi.load(str(DATA), stem)
     ours = compat.triangulate(src, switches)
+    if stem == "hole with a vertex":  # -j dropped the loose vertex: the others were renumbered
+        assert not (ours["vertices"] == [2.0, 2.0]).all(axis=1).any()
     grid = delmesh.triangulate(src, switches)
     assert ours["triangles"].dtype == np.int32 and ours["segments"].dtype == np.int32
     assert np.array_equal(ours["vertices"], grid.points)
@@ -759,7 +773,7 @@ def test_compat_inputs_share_two_int32_kernel_signatures():
 def test_bad_coordinates_in_a_pypi_dict_are_named(where, value, message, switches):
     """The compat layer leaves the finiteness checks of a PSLG dict's vertices, holes and
     regions to the pipeline kernel (and its int32 arrays as they are): bad coordinates
-    still raise InvalidInputError naming them, as on the native path."""
+    still raise InvalidInputError saying what is wrong, as on the native path."""
     d = pypi.load(str(DATA), "face")
     d["regions"] = np.array([[0.5, 0.5, 1.0, 0.0]])
     rows = d[where] = d[where].copy()
@@ -769,3 +783,9 @@ def test_bad_coordinates_in_a_pypi_dict_are_named(where, value, message, switche
     for call in (lambda: compat.triangulate(d, switches), lambda: delmesh.triangulate(d, switches)):
         with pytest.raises(delmesh.InvalidInputError, match=message):
             call()
+
+
+def test_a_non_finite_vertex_is_named_before_too_few_vertices():
+    with pytest.raises(delmesh.InvalidInputError, match="point 1 has a non-finite"):
+        compat.triangulate({"vertices": np.array([[0, 0], [np.nan, 1]]),
+                            "segments": np.array([[0, 1]], np.int32)}, "p")

@@ -248,6 +248,7 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     pts = pslg.points
     n = len(pts)
     if n < 3:
+        validate_points(pts, "vertices")  # (a non-finite point is named first, as on checked paths)
         check_triangulable(pts)  # raises
     seeds = pslg.cell_seeds if pslg.cell_seeds is not None else _NO_SEEDS
     released = pslg.released_segments if pslg.released_segments is not None else _NO_ROWS
