@@ -45,7 +45,9 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
     fast = options.order == 1 and not (options.edges or options.refine or options.check_consistency)
     mesh, _ = mesher.mesh(tri, options, with_report=False, triangle_layout=fast)
     points, cells = mesh.points, mesh.cells
-    laid_out = cells.dtype == np.int32  # (the PSLG pipeline's: point sets come as int64)
+    # int32 cells: the PSLG pipeline laid the arrays out (point sets without refinement
+    # come as int64; mesher._finish keeps -j's renumbering in the cells' dtype for this)
+    laid_out = cells.dtype == np.int32
     point_markers, point_attributes = mesh.point_markers, mesh.point_attributes
     if options.order == 2:  # six-node triangles; neighbours, edges, segments keep the corners
         from ..second_order import to_second_order
