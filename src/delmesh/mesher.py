@@ -22,7 +22,7 @@ import numpy as np
 from .errors import InvalidInputError, OptionsError
 from .grid import Grid, signed_areas
 from .options import Options
-from .pslg import (F64, HELPER_MARKER, I64, PSLG, IdentityCache, Refinement, constrained_delaunay, exact,
+from .pslg import (F64, HELPER_MARKER, I32, I64, PSLG, IdentityCache, Refinement, constrained_delaunay, exact,
                    make_pslg)
 from .kernels import pipeline as _pipeline
 from .kernels.inputs import all_finite
@@ -175,9 +175,6 @@ def _markers_and_segments(source: dict, n: int) -> tuple[np.ndarray, np.ndarray,
         return markers, _NO_SEGMENTS, _NO_MARKERS
     segments = _index_block(segments, "segments", 2)
     return markers, segments, _marker_column(source.get("segment_markers"), len(segments), "segment_markers")
-
-
-I32 = np.dtype(np.int32)
 
 
 def _int32_as_given(source: dict, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -402,11 +399,13 @@ def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: b
          triangle_layout: bool = False) -> tuple[MeshArrays, Report | None]:
     """As run, but the mesh as fresh arrays (no Grid); without with_report, no Report
     (None: the stage timings and counts cost a microsecond, noticeable on small inputs).
-    triangle_layout: the PSLG pipeline's index and marker arrays as PyPI triangle returns
-    them, int32 and bfaces with the domain on their right (not with -r, -u or -C; a
-    point set without refinement still gets int64 arrays, bfaces as usual)."""
+    triangle_layout: where the PSLG pipeline makes the mesh, its index and marker arrays
+    as PyPI triangle returns them, int32 and bfaces with the domain on their right (int32
+    cells tell: not with -r, -u or -C, whose steps after the kernel need the Grid's
+    layout, nor for a point set without refinement, which skips the pipeline)."""
     report = Report() if with_report else None
     t0 = time.perf_counter()
+    triangle_layout = triangle_layout and not (options.refine or unsuitable is not None or options.check_consistency)
     if options.refine:
         data = read_mesh_input(source, options)
         options = options.replace(pslg=True)
@@ -417,8 +416,6 @@ def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: b
     if options.user_test and unsuitable is None:
         raise OptionsError("-u needs a test: pass unsuitable=callable (Python API) to triangulate")
     refinement = _refinement(options, size, data.points)
-    if triangle_layout and (options.refine or unsuitable is not None or options.check_consistency):
-        raise ValueError("triangle_layout is not for -r, -u or -C")
     if options.pslg or refinement is not None or unsuitable is not None:
         arrays = _run_pslg(data, options, report, refinement, triangle_layout)
         if unsuitable is not None:

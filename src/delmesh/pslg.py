@@ -18,6 +18,7 @@ import numpy as np
 from .errors import InvalidInputError
 from .kernels import carve as _carve
 from .kernels import constrain as _constrain
+from .kernels import extract as _extract
 from .kernels import pipeline as _pipeline
 from .kernels import refine as _refine
 from .kernels.inputs import all_finite
@@ -72,6 +73,7 @@ def make_pslg(points, point_markers, point_attributes, segments, segment_markers
 
 F64 = np.dtype(np.float64)
 I64 = np.dtype(np.int64)
+I32 = np.dtype(np.int32)
 
 
 def exact(a: np.ndarray, dtype: np.dtype) -> np.ndarray:
@@ -256,7 +258,7 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
     # would compile the kernel again)
     args = (pts, pslg.segments, pslg.segment_markers, pslg.point_markers, pslg.point_attributes, pslg.holes,
             pslg.regions, bool(convex_hull), bool(ignore_holes), seeds, released) + _goal_arguments(refinement) + (
-                _INT32_ROWS if triangle_layout else _INT64_ROWS, bool(triangle_layout))
+                _extract.INDEX_INT32 if triangle_layout else _extract.INDEX_INT64, bool(triangle_layout))
     if progress is None:
         # (nobody reads the count, and only a worker is ever asked to stop: the runs
         # without a callback share one flags array)
@@ -287,8 +289,6 @@ _AFTER_RECOVERY = (_pipeline.FINISHED, _pipeline.STAGE_CARVING, _pipeline.STAGE_
 _NO_REFINEMENT = Refinement()
 _NO_SEEDS = np.zeros((0, 4))
 _NO_ROWS = np.zeros(0, dtype=np.int64)
-_INT64_ROWS = np.zeros(0, dtype=np.int64)  # the results' index dtype (a prototype)
-_INT32_ROWS = np.zeros(0, dtype=np.int32)
 _NO_FIELD = np.zeros((0, 0))
 _NO_BOX = np.zeros(4)
 

@@ -63,9 +63,6 @@ def check_exact_range(points: np.ndarray, name: str = "points") -> None:
             f"coordinates to 0")
 
 
-_INT64_ROWS = np.zeros(0, dtype=np.int64)  # the index dtype the kernels return (a prototype)
-
-
 @dataclass(frozen=True, eq=False)
 class PointTriangulation:
     """Delaunay triangulation of a point set in the kernel's half-edge form.
@@ -91,7 +88,8 @@ class PointTriangulation:
     @cached_property
     def _triangles_and_neighbors(self):
         new_id, m = self._numbering
-        return _extract.triangles_and_neighbors(self.tri_vertex, self.twin, new_id, m, self.order, _INT64_ROWS)
+        return _extract.triangles_and_neighbors(self.tri_vertex, self.twin, new_id, m, self.order,
+                                                _extract.INDEX_INT64)
 
     @property
     def triangles(self) -> np.ndarray:

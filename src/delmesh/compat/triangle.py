@@ -40,13 +40,14 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
     # PyPI triangle runs in memory: the switches that suppress an output file leave the
     # matching keys out of the result, as PyPI triangle does: N the vertex keys, E the
     # triangle keys, P the .poly keys (segments, holes, regions).
-    # (fresh arrays, handed out as they are; in the common case the kernel writes them in
-    # PyPI triangle's int32 layout, saving an astype call per array)
-    fast = options.order == 1 and not (options.edges or options.refine or options.check_consistency)
+    # (fresh arrays, handed out as they are; where it can, the kernel writes them in PyPI
+    # triangle's int32 layout, saving an astype call per array. Not for -o2 and -e, which
+    # work on the Grid's layout below.)
+    fast = options.order == 1 and not options.edges
     mesh, _ = mesher.mesh(tri, options, with_report=False, triangle_layout=fast)
     points, cells = mesh.points, mesh.cells
-    # int32 cells: the PSLG pipeline laid the arrays out (point sets without refinement
-    # come as int64; mesher._finish keeps -j's renumbering in the cells' dtype for this)
+    # int32 cells: the arrays are in that layout (see mesher.mesh; mesher._finish keeps
+    # -j's renumbering in the cells' dtype for this)
     laid_out = cells.dtype == np.int32
     point_markers, point_attributes = mesh.point_markers, mesh.point_attributes
     if options.order == 2:  # six-node triangles; neighbours, edges, segments keep the corners

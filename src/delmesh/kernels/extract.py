@@ -9,6 +9,11 @@ import numpy as np
 from ._config import helper, kernel
 from .trimesh import DEAD, is_ghost, next_edge, triangle_of
 
+# index_prototype arguments: the dtype of the index and marker results (int64 for the
+# Grid, int32 for PyPI triangle's arrays)
+INDEX_INT64 = np.zeros(0, dtype=np.int64)
+INDEX_INT32 = np.zeros(0, dtype=np.int32)
+
 
 @kernel
 def number_kept_triangles(tri_vertex, n_triangles, keep):
