@@ -798,17 +798,17 @@ def test_compat_inputs_share_the_kernel_signatures():
 
 
 @pytest.mark.parametrize("where, value, message", [
-    ("vertices", np.nan, "vertices: point 5 has a non-finite coordinate"),
-    ("vertices", np.inf, "vertices: point 5 has a non-finite coordinate"),
-    ("holes", np.nan, "holes: non-finite coordinates"),
-    ("regions", -np.inf, "regions: non-finite coordinates"),
+    ("vertices", np.nan, "vertices: vertex 5 has a non-finite coordinate"),
+    ("vertices", np.inf, "vertices: vertex 5 has a non-finite coordinate"),
+    ("holes", np.nan, "holes: hole 2 has a non-finite coordinate"),
+    ("regions", -np.inf, "regions: region 0 has a non-finite coordinate"),
     ("vertices", 1e-300, "coordinates range in magnitude"),
 ])
 @pytest.mark.parametrize("switches", ["p", "pq30", "pcA"])
 def test_bad_coordinates_in_a_pypi_dict_are_named(where, value, message, switches):
-    """The compat layer leaves the finiteness checks of a PSLG dict's vertices, holes and
-    regions to the pipeline kernel (and its int32 arrays as they are): bad coordinates
-    still raise InvalidInputError saying what is wrong, as on the native path."""
+    """Bad coordinates in a PyPI triangle dict raise InvalidInputError saying what is
+    wrong, the same through the compat layer as on the native path (tests/test_input_layer.py
+    has the whole table of bad inputs and entry points)."""
     d = pypi.load(str(DATA), "face")
     d["regions"] = np.array([[0.5, 0.5, 1.0, 0.0]])
     rows = d[where] = d[where].copy()
@@ -821,6 +821,6 @@ def test_bad_coordinates_in_a_pypi_dict_are_named(where, value, message, switche
 
 
 def test_a_non_finite_vertex_is_named_before_too_few_vertices():
-    with pytest.raises(delmesh.InvalidInputError, match="point 1 has a non-finite"):
+    with pytest.raises(delmesh.InvalidInputError, match="vertex 1 has a non-finite"):
         compat.triangulate({"vertices": np.array([[0, 0], [np.nan, 1]]),
                             "segments": np.array([[0, 1]], np.int32)}, "p")

@@ -262,7 +262,7 @@ def test_degenerate_inputs_raise(pts, match):
 @pytest.mark.parametrize(
     "bad, match",
     [
-        (np.array([[0, 0], [1, np.nan], [0, 1]]), "point 1 has a non-finite"),
+        (np.array([[0, 0], [1, np.nan], [0, 1]]), "vertex 1 has a non-finite coordinate"),
         (np.array([[0, 0], [1, np.inf], [0, 1]]), "non-finite"),
         (np.zeros((4, 3)), r"shape \(n, 2\)"),
         (np.zeros(6), r"shape \(n, 2\)"),

@@ -8,7 +8,7 @@ import pytest
 
 import delmesh
 from delmesh import InvalidInputError
-from delmesh.pslg import SegmentWarning
+from delmesh.inputs import SegmentWarning
 
 from naive import exact_points, incircle, orient
 
@@ -227,13 +227,15 @@ def test_large_polygon_area_and_recovery():
         ({"vertices": [[0, 0], [1, 0], [0, 1]], "segments": [[0, 1.5]]}, "integer"),
         ({"vertices": [[0, 0], [1, 0], [0, 1]], "segments": [[0, 1], [1, 2], [2, 0]], "holes": [[np.nan, 0]]}, "non-finite"),
         ({"vertices": [[0, 0], [1, 0], [0, 1]], "segments": [[0, 1], [1, 2], [2, 0]],
-          "regions": [[0.2, np.inf, 1, 0.1]]}, "regions: non-finite"),
+          "regions": [[0.2, np.inf, 1, 0.1]]}, r"regions: region 0 has a non-finite coordinate \[0.2, inf\]"),
         ({"vertices": [[0, 0], [1, 0], [0, 1]], "vertex_attributes": [[1.0], [np.nan], [2.0]]},
-         "vertex_attributes: non-finite"),
-        ({"vertices": [[0, 0], [1, 0], [0, 1]], "vertex_markers": [[1.0], [np.nan], [2.0]]}, "expected integers"),
-        ({"vertices": [[0, 0], [1, 0], [0, 1]], "segment_markers": [[1], [2]]}, "segment_markers: expected 0 rows"),
+         "vertex_attributes: vertex 1 has a non-finite value nan"),
+        ({"vertices": [[0, 0], [1, 0], [0, 1]], "vertex_markers": [[1.0], [np.nan], [2.0]]},
+         "vertex_markers: vertex 1 has a non-integer value nan"),
+        ({"vertices": [[0, 0], [1, 0], [0, 1]], "segment_markers": [[1], [2]]},
+         r"segment_markers: expected shape \(0,\) or \(0, 1\), got \(2, 1\)"),
         ({"vertices": [[0, 0], [1, 0], [0, 1]], "segments": [[0, 1], [1, 2]], "segment_markers": [[1]]},
-         "segment_markers: expected 2 rows"),
+         r"segment_markers: expected shape \(2,\) or \(2, 1\), got \(1, 1\)"),
     ],
 )
 def test_bad_pslgs_raise(d, match):

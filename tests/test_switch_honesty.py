@@ -255,14 +255,14 @@ def test_C_boundary_conforming_after_D(monkeypatch):
 def test_promised_checks_with_refine_and_user_test():
     first = delmesh.triangulate(SQUARE, "pq30a0.02")
     options = mesher.make_options("rC")
-    same = mesher.read_mesh_input(first, options)
+    same = mesher.read_input(first, options)
     assert "constrained_delaunay" in mesher.promised_checks(options.replace(pslg=True), same)
     # different area bounds keep interior edges as constraints that are no bfaces
     areas = np.where(np.arange(first.n_cells) % 2 == 0, 0.001, 0.01)
     source = {"vertices": first.points, "triangles": first.cells, "segments": first.bfaces,
               "triangle_max_area": areas}
     options = mesher.make_options("raC")
-    kept = mesher.read_mesh_input(source, options)
+    kept = mesher.read_input(source, options)
     assert mesher.promised_checks(options.replace(pslg=True), kept) == ("admissible",)
     assert mesher.promised_checks(mesher.make_options("puC"), None, user_test=True) == ("admissible",)
     assert "boundary_conforming_delaunay" in mesher.promised_checks(mesher.make_options("puDC"), None, True)

@@ -408,9 +408,13 @@ def test_writer_output_layout(tmp_path):
 def test_write_poly_region_without_area(tmp_path):
     path = tmp_path / "reg.poly"
     write_poly(path, [[0, 1], [1, 2], [2, 0]], points=[[0, 0], [1, 0], [0, 1]],
-               regions=[[0.2, 0.2, 4.0, np.nan], [0.1, 0.1, 5.0, 0.5]])
+               regions=[[0.2, 0.2, 4.0, -1.0], [0.1, 0.1, 5.0, 0.5]])
     back = read_poly(path)
     assert back.regions.tolist() == [[0.2, 0.2, 4.0, -1.0], [0.1, 0.1, 5.0, 0.5]]
+    # a NaN bound is bad input, as everywhere (delmesh.inputs.regions): nothing is written
+    with pytest.raises(InvalidInputError, match="regions: region 0 has a non-finite maximum area nan"):
+        write_poly(tmp_path / "nan.poly", [[0, 1]], points=[[0, 0], [1, 0]], regions=[[0.2, 0.2, 4.0, np.nan]])
+    assert not (tmp_path / "nan.poly").exists()
     write_poly(path, [[0, 1], [1, 2], [2, 0]], points=[[0, 0], [1, 0], [0, 1]],
                regions=[[0.2, 0.2, 4.0]])
     assert read_poly(path).regions.tolist() == [[0.2, 0.2, 4.0, -1.0]]

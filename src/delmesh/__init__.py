@@ -39,7 +39,7 @@ _LAZY = {
     "restricted_voronoi": ".voronoi_cells",
     "SecondOrderMesh": ".second_order",
     "to_second_order": ".second_order",
-    "DuplicatePointsWarning": ".triangulation",
+    "DuplicatePointsWarning": ".inputs",
     "convex_hull": ".triangulation",
     "delaunay": ".triangulation",
     "Voronoi": ".voronoi_diagram",
@@ -57,7 +57,8 @@ if TYPE_CHECKING:  # what static tools see: the same names, imported eagerly
     from .plotting import plot
     from .quality import QualityStats, quality_statistics
     from .second_order import SecondOrderMesh, to_second_order
-    from .triangulation import DuplicatePointsWarning, convex_hull, delaunay
+    from .inputs import DuplicatePointsWarning
+    from .triangulation import convex_hull, delaunay
     from .voronoi_cells import restricted_voronoi
     from .voronoi_diagram import Voronoi, voronoi
 

@@ -36,21 +36,16 @@ class _Input:
     """The input file a command line names, resolved as Triangle does, and peeked at.
 
     ``x.node`` and ``x.poly`` name themselves; a bare ``x`` means ``x.poly`` with -p and
-    ``x.node`` without (falling back to the other one, then to ``x`` itself). Peeking reads
+    ``x.node`` without (io.triangle_files.resolve_input). Peeking reads
     the first lines only: whether a .poly holds its own vertices, and the number of the
     first vertex (0 or 1), which Triangle uses to number its output.
     """
 
     def __init__(self, source: str, options: Options):
+        from .io import triangle_files as tf
+
         self.source = source
-        ext = os.path.splitext(source)[1]
-        self.path = source
-        if ext not in (".node", ".poly"):
-            order = (".poly", ".node") if options.pslg else (".node", ".poly")
-            for candidate in (source + order[0], source + order[1]):
-                if os.path.isfile(candidate):
-                    self.path = candidate
-                    break
+        self.path = tf.resolve_input(source, options.pslg)
         self.is_poly = self.path.endswith(".poly")
         rows = _first_rows(self.path, 2)
         self.poly_has_vertices = bool(self.is_poly and rows and _int(rows[0][0]) not in (0, None))
@@ -241,7 +236,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     source = files[0]
     say = (lambda *a: None) if options.quiet else (lambda *a: print(*a))
     try:
-        from . import mesher
+        from . import inputs, mesher
         from .io import triangle_files as tf
 
         started = time.perf_counter()
@@ -272,7 +267,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
         holes = regions = None
         if options.pslg and given.is_poly and _writes_poly(options):
-            pslg_input = mesher.read_input(given.path)  # the holes and regions, for the output .poly
+            # the holes and regions, for the output .poly
+            pslg_input = inputs.read(tf.read_input(given.path))
             holes, regions = pslg_input.holes, pslg_input.regions
         files_out = output_files(stem, grid, options, command, given.first_index, given, holes, regions)
         if [path for path, _ in files_out] != planned_outputs(stem, options, given):  # pragma: no cover

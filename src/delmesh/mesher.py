@@ -14,22 +14,19 @@ import time
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
+from . import inputs
 from .errors import CompatibilityWarning, InvalidInputError, MeshCheckWarning, OptionsError
 from .grid import Grid, signed_areas
+from .inputs import HELPER_MARKER, PSLG
+from .io import triangle_files as _files
 from .options import Options
-from .pslg import (F64, HELPER_MARKER, I32, I64, PSLG, IdentityCache, Refinement, constrained_delaunay, exact,
-                   make_pslg, raise_integrity_failure, validation_enabled)
+from .pslg import IdentityCache, Refinement, constrained_delaunay, validation_enabled
 from .kernels import pipeline as _pipeline
-from .kernels.checks import cell_orientations
-from .kernels.inputs import all_finite
 from .kernels.sort import hilbert_levels
-from .triangulation import (DuplicatePointsWarning, check_triangulable, raise_for_delaunay_status,
-                            validate_points)
 
 
 @dataclass
@@ -103,287 +100,18 @@ def make_options(switches: str | Sequence[str] | Options = "", **overrides: Any)
     return opts
 
 
-def read_input(source, for_pipeline: bool = False) -> PSLG:
-    """Turn any accepted input into a PSLG (a point set is a PSLG without segments).
-
-    source: (n, 2) array-like of points; a dict with the PyPI-triangle keys
-    ``vertices`` (+ optional ``vertex_markers``, ``vertex_attributes``, ``segments``,
-    ``segment_markers``, ``holes``, ``regions``); a Geometry; or a path to a Triangle
-    ``.node`` or ``.poly`` file (a path without extension: ``.poly`` if it exists, else
-    ``.node``). for_pipeline: the PSLG goes to the pipeline kernel as it is (the compat
-    layer's runs), which checks a dict's vertices, holes and regions for non-finite
-    coordinates itself, and takes its PyPI-triangle int32 markers and segments as
-    they are (see _int32_as_given); those checks and copies are skipped here.
-    """
-    if isinstance(source, dict):
-        if "vertices" not in source:
-            raise InvalidInputError("input dict needs a 'vertices' entry")
-        # (the common input of small runs: absent entries are shared empty arrays, and
-        # the PSLG is built from exact arrays as they are, see PSLG)
-        pts = validate_points(source["vertices"], "vertices", check_finite=not for_pipeline)
-        n = len(pts)
-        attrs = source.get("vertex_attributes")
-        attrs = (np.zeros((n, 0)) if attrs is None
-                 else _column_block(attrs, n, "vertex_attributes", np.float64))
-        given = _int32_as_given(source, n) if for_pipeline else None
-        markers, segments, seg_markers = given if given is not None else _markers_and_segments(source, n)
-        holes = source.get("holes")
-        holes = _NO_HOLES if holes is None else _float_rows(holes, "holes", 2, not for_pipeline)
-        regions = source.get("regions")
-        regions = _NO_REGIONS if regions is None else _float_rows(regions, "regions", 4, not for_pipeline)
-        return PSLG(pts, markers, attrs, segments, seg_markers, holes, regions)
-    # (the dict is the common case: tested first, before the imports the others need)
-    from .io import triangle_files as tf
-
+def read_input(source, options: Options) -> PSLG:
+    """The checked PSLG of any accepted input (delmesh.inputs has the rules): (n, 2)
+    points; a dict with PyPI triangle's keys; a Geometry; a path to a Triangle ``.node``
+    or ``.poly`` file (a bare name: ``.poly`` first with -p, else ``.node``). With -r
+    (options.refine) a mesh: a Grid, a dict with 'triangles', or ``x.node`` + ``x.ele``
+    (+ ``x.poly`` with -p, + ``x.area`` with -a and no number); see inputs.read_mesh."""
     if isinstance(source, (str, os.PathLike)):
-        path = Path(source)
-        if path.suffix not in (".node", ".poly"):
-            for ext in (".poly", ".node"):
-                if path.with_name(path.name + ext).exists():
-                    path = path.with_name(path.name + ext)
-                    break
-        if not path.exists():
-            raise InvalidInputError(f"{source}: no such file")
-        if path.suffix == ".poly":
-            p = tf.read_poly(path)
-            return make_pslg(
-                points=p.points,
-                point_markers=_markers(p.point_markers, len(p.points)),
-                point_attributes=p.point_attributes,
-                segments=np.asarray(p.segments, np.int64).reshape(-1, 2),
-                segment_markers=_markers(p.segment_markers, len(p.segments)),
-                holes=np.asarray(p.holes, np.float64).reshape(-1, 2),
-                regions=np.asarray(p.regions, np.float64).reshape(-1, 4),
-            )
-        data = tf.read_node(path)
-        return _points_only(data.points, data.attributes, _markers(data.markers, len(data.points)))
-    from .geometry import Geometry
-
-    if isinstance(source, Geometry):
-        return make_pslg(
-            points=source.points, point_markers=source.point_markers, point_attributes=source.point_attributes,
-            segments=source.segments, segment_markers=source.segment_markers, holes=source.holes,
-            regions=source.regions,
-        )
-    pts = validate_points(source)
-    return _points_only(pts, np.zeros((len(pts), 0)), np.zeros(len(pts), np.int64))
-
-
-def _markers_and_segments(source: dict, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A dict's vertex markers (n,), segments (k, 2) and segment markers (k,), int64."""
-    markers = _marker_column(source.get("vertex_markers"), n, "vertex_markers")
-    segments = source.get("segments")
-    if segments is None:
-        if source.get("segment_markers") is not None:  # markers without segments: an error
-            _marker_column(source["segment_markers"], 0, "segment_markers")  # (unless empty)
-        return markers, _NO_SEGMENTS, _NO_MARKERS
-    segments = _index_block(segments, "segments", 2)
-    return markers, segments, _marker_column(source.get("segment_markers"), len(segments), "segment_markers")
-
-
-def _int32_as_given(source: dict, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """PyPI triangle's int32 vertex_markers (n, 1), segments (k >= 1, 2) and
-    segment_markers (k, 1) as (n,), (k, 2), (k,) views, if the dict holds all three as
-    such writable C-contiguous arrays; else None. The pipeline kernel has a signature for
-    them (and checks the segments' vertex numbers): an astype copy per array cost more
-    than the rest of the dict's validation."""
-    markers, segments, seg_markers = source.get("vertex_markers"), source.get("segments"), source.get("segment_markers")
-    for arr in (markers, segments, seg_markers):
-        if type(arr) is not np.ndarray or arr.dtype is not I32:
-            return None
-        flags = arr.flags
-        if not (flags.c_contiguous and flags.writeable):
-            return None
-    k = len(segments)
-    if k == 0 or markers.shape != (n, 1) or segments.shape != (k, 2) or seg_markers.shape != (k, 1):
-        return None
-    return markers.reshape(n), segments, seg_markers.reshape(k)
-
-
-# Absent PSLG entries (shared: nothing can be written into an empty array).
-_NO_SEGMENTS = np.zeros((0, 2), np.int64)
-_NO_MARKERS = np.zeros(0, np.int64)
-_NO_HOLES = np.zeros((0, 2))
-_NO_REGIONS = np.zeros((0, 4))
-
-
-def _points_only(points, attributes, markers) -> PSLG:
-    return make_pslg(points, markers, attributes, _NO_SEGMENTS, _NO_MARKERS, _NO_HOLES, _NO_REGIONS)
-
-
-def _markers(markers, n: int, default: int = 0) -> np.ndarray:
-    if markers is None:
-        return np.full(n, default, dtype=np.int64)
-    return np.asarray(markers, dtype=np.int64).reshape(-1)
-
-
-def _index_block(value, name: str, width: int) -> np.ndarray:
-    """(k, width) int64 indices from an array-like (int32, int64, lists), writable and
-    C-contiguous (see PSLG)."""
-    arr = np.asarray(value)
-    if arr.size == 0:
-        return np.zeros((0, width), np.int64)
-    if arr.ndim != 2 or arr.shape[1] != width:
-        raise InvalidInputError(f"{name}: expected shape (k, {width}), got {arr.shape}")
-    if arr.dtype.kind not in "iu":
-        if not (arr.dtype.kind == "f" and np.isfinite(arr).all() and (arr == np.round(arr)).all()):
-            raise InvalidInputError(f"{name}: expected integer indices, got dtype {arr.dtype}")
-    return exact(arr, I64)
-
-
-def _float_rows(value, name: str, width: int, check_finite: bool = True) -> np.ndarray:
-    """(r, width) float64 rows, writable and C-contiguous; (r, 3) regions get max_area -1
-    (none). With check_finite, non-finite coordinates (the first two columns) raise."""
-    arr = np.asarray(value, dtype=np.float64)
-    if arr.size == 0:
-        return np.zeros((0, width))
-    if arr.ndim == 1:
-        arr = arr.reshape(1, -1)
-    if name == "regions" and arr.ndim == 2 and arr.shape[1] == 3:
-        arr = np.column_stack([arr, -np.ones(len(arr))])
-    if arr.ndim != 2 or arr.shape[1] != width:
-        raise InvalidInputError(f"{name}: expected shape (r, {width}), got {arr.shape}")
-    arr = exact(arr, F64)
-    # (point sets ignore holes and regions, but non-finite ones are bad input all the same)
-    if check_finite and not all_finite(arr, 2):
-        raise InvalidInputError(f"{name}: non-finite coordinates")
-    return arr
-
-
-def _marker_column(value, n: int, name: str) -> np.ndarray:
-    """Optional markers, (n,) or PyPI triangle's (n, 1) (further columns are ignored), as
-    a new (n,) int64 array; zeros when absent."""
-    if value is None:
-        return np.zeros(n, np.int64)
-    arr = np.asarray(value)
-    if arr.ndim == 2 and arr.shape[1] and arr.dtype.kind in "iu" and arr.shape[0] == n:
-        return arr[:, 0].astype(np.int64)  # the common case, in one copy
-    block = _column_block(arr, n, name, np.int64)
-    return block[:, 0].copy() if block.shape[1] else np.zeros(n, np.int64)
-
-
-def _column_block(value, n: int, name: str, dtype) -> np.ndarray:
-    """An optional per-point table as (n, k) array of dtype, writable and C-contiguous;
-    (n, 0) when absent."""
-    if value is None:
-        return np.zeros((n, 0), dtype=dtype)
-    arr = np.asarray(value)
-    if arr.ndim == 1:
-        arr = arr.reshape(-1, 1)
-    if arr.ndim != 2 or arr.shape[0] != n:
-        raise InvalidInputError(f"{name}: expected {n} rows, got shape {arr.shape}")
-    # dtype kinds rather than np.issubdtype (a microsecond a call, on every small input)
-    if arr.dtype.kind not in "iuf":
-        raise InvalidInputError(f"{name}: expected numbers, got dtype {arr.dtype}")
-    if arr.dtype.kind == "f":
-        if dtype is np.float64:
-            arr = exact(arr, F64)
-            if not all_finite(arr, arr.shape[1]):
-                raise InvalidInputError(f"{name}: non-finite values")
-            return arr
-        if not (np.isfinite(arr).all() and (arr == np.round(arr)).all()):
-            raise InvalidInputError(f"{name}: expected integers")
-    return exact(arr, np.dtype(dtype))
-
-
-def read_mesh_input(source, options: Options) -> PSLG:
-    """For -r: an existing mesh as a PSLG that rebuilds it exactly.
-
-    source: a Grid; a dict with PyPI-triangle keys (vertices, triangles, and optionally
-    segments, segment_markers, triangle_attributes, triangle_max_area, holes); or a path
-    x (or x.node / x.ele) to Triangle files x.node + x.ele (+ x.poly with -p, + x.area
-    with -a and no number). The mesh's edges become segments so that its triangles are
-    reproduced; interior edges are released before refinement (they are not
-    constraints), boundary edges and the .poly's segments stay.
-    """
-    from .io import triangle_files as tf
-
-    holes = np.zeros((0, 2))
-    segments = np.zeros((0, 2), np.int64)
-    seg_markers = np.zeros(0, np.int64)
-    areas = None
-    attrs_t = None
-    if isinstance(source, Grid):
-        points, markers, pattrs, triangles = source.points, source.point_markers, source.point_attributes, source.cells
-        segments, seg_markers = source.bfaces, source.bface_regions
-        attrs_t = source.cell_attributes[:, 0] if source.cell_attributes.shape[1] else None
-    elif isinstance(source, dict):
-        if "triangles" not in source or "vertices" not in source:
-            raise InvalidInputError("-r needs a mesh: the input dict must have 'vertices' and 'triangles'")
-        base = read_input({k: source[k] for k in ("vertices", "vertex_markers", "vertex_attributes",
-                                                  "segments", "segment_markers", "holes") if k in source})
-        points, markers, pattrs = base.points, base.point_markers, base.point_attributes
-        segments, seg_markers, holes = base.segments, base.segment_markers, base.holes
-        triangles = _index_block(source["triangles"], "triangles", 3)
-        if "triangle_max_area" in source:
-            areas = _column_block(source["triangle_max_area"], len(triangles), "triangle_max_area", np.float64)[:, 0]
-        if "triangle_attributes" in source:
-            attrs_t = _column_block(source["triangle_attributes"], len(triangles), "triangle_attributes", np.float64)
-            attrs_t = attrs_t[:, 0] if attrs_t.shape[1] else None
-    else:
-        path = os.fspath(source)
-        for ext in (".node", ".ele", ".poly", ".area"):
-            if path.endswith(ext):
-                path = path[: -len(ext)]
-        node = tf.read_node(path + ".node")
-        ele = tf.read_ele(path + ".ele", first_index=node.first_index)
-        points, pattrs = node.points, node.attributes
-        markers = _markers(node.markers, len(points))
-        triangles = np.asarray(ele.triangles[:, :3], np.int64)
-        attrs_t = ele.attributes[:, 0] if ele.attributes.shape[1] else None
-        if options.pslg and os.path.exists(path + ".poly"):
-            poly = tf.read_poly(path + ".poly")
-            segments = np.asarray(poly.segments, np.int64).reshape(-1, 2)
-            seg_markers = _markers(poly.segment_markers, len(segments))
-            holes = np.asarray(poly.holes, np.float64).reshape(-1, 2)
-        if options.area_constraints_from_input:
-            if not os.path.exists(path + ".area"):
-                raise InvalidInputError(f"-ra needs per-triangle areas: {path}.area does not exist")
-            areas = tf.read_area(path + ".area")
-            if len(areas) != len(triangles):
-                raise InvalidInputError(f"{path}.area has {len(areas)} entries for {len(triangles)} triangles")
-    n = len(points)
-    if len(triangles) == 0:
-        raise InvalidInputError("-r needs a mesh with at least one triangle")
-    if triangles.min() < 0 or triangles.max() >= n:
-        raise InvalidInputError(f"triangle vertex index out of range 0..{n - 1}")
-    grid = Grid(points=points, cells=triangles)
-    # (exactly: a sliver refinement made is counterclockwise, and its rounded area may be 0)
-    bad = np.flatnonzero(cell_orientations(np.ascontiguousarray(points, dtype=np.float64), triangles) <= 0)
-    if len(bad):
-        raise InvalidInputError(f"triangle {int(bad[0])} of the input mesh is not counterclockwise "
-                                f"({len(bad)} such triangles)")
-    attr_col = attrs_t if attrs_t is not None else np.full(len(triangles), np.nan)  # NaN: none given
-    area_col = np.where(areas > 0, areas, -1.0) if areas is not None else -np.ones(len(triangles))
-    # Each edge once, with the triangles on its two sides (-1: boundary). An interior
-    # edge is released unless its two triangles differ in attribute or area bound: such
-    # edges stay constraints, so that the bounds keep to their triangles' areas (a flip
-    # across them would carry a bound into a neighbour, and refinement spread it).
-    nb = grid.neighbors
-    t_idx, j_idx = np.nonzero((nb < 0) | (nb > np.arange(len(triangles))[:, None]))
-    ends = np.column_stack([triangles[t_idx, (j_idx + 1) % 3], triangles[t_idx, (j_idx + 2) % 3]])
-    other = nb[t_idx, j_idx]
-    on_boundary = other < 0
-    o = np.maximum(other, 0)
-    same_attr = (attr_col[t_idx] == attr_col[o]) | (np.isnan(attr_col[t_idx]) & np.isnan(attr_col[o]))
-    same = same_attr & (area_col[t_idx] == area_col[o])
-    releasable = ~on_boundary & same
-    kept = ~releasable
-    if len(segments):  # edges that are given segments already (boundary, interfaces): only those
-        n_pts = len(points)
-        given = np.minimum(segments[:, 0], segments[:, 1]) * n_pts + np.maximum(segments[:, 0], segments[:, 1])
-        key = np.minimum(ends[:, 0], ends[:, 1]) * n_pts + np.maximum(ends[:, 0], ends[:, 1])
-        repeated = np.isin(key, given)
-        kept &= ~repeated
-        releasable &= ~repeated  # (an interface segment inside: it stays, not released)
-    all_segments = np.vstack([segments, ends[kept], ends[releasable]])
-    # interior helper edges carry a sentinel marker so that they never become bfaces
-    helper = np.where(on_boundary, 0, HELPER_MARKER)
-    all_markers = np.concatenate([seg_markers, helper[kept], helper[releasable]])
-    released = len(segments) + kept.sum() + np.arange(releasable.sum())
-    return make_pslg(points, markers, pattrs, all_segments.astype(np.int64), all_markers, holes,
-                     np.zeros((0, 4)), cell_triangles=triangles, cell_values=np.column_stack([attr_col, area_col]),
-                     released_segments=released.astype(np.int64))
+        if options.refine:
+            source = _files.read_mesh_input(source, options.pslg, options.area_constraints_from_input)
+        else:
+            source = _files.read_input(source, options.pslg)
+    return inputs.read_mesh(source) if options.refine else inputs.read(source)
 
 
 def run(source, options: Options, *, size=None, unsuitable=None) -> tuple[Grid, Report]:
@@ -425,11 +153,9 @@ def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: b
     if options.no_exact_arithmetic or options.incremental or options.sweepline or options.vertical_cuts:
         warnings.warn(options.no_effect_message(), CompatibilityWarning, stacklevel=4)
     triangle_layout = triangle_layout and not (options.refine or unsuitable is not None or options.check_consistency)
+    data = read_input(source, options)
     if options.refine:
-        data = read_mesh_input(source, options)
         options = options.replace(pslg=True)
-    else:
-        data = read_input(source, for_pipeline=triangle_layout and options.pslg)
     if report is not None:
         report.timings["input"] = time.perf_counter() - t0
     if options.user_test and unsuitable is None:
@@ -482,7 +208,7 @@ def promised_checks(options: Options, data: PSLG | None = None, user_test: bool 
 
 def _kept_interior_constraints(data: PSLG | None) -> bool:
     """-r: whether edges of the input mesh stayed constraints without being bfaces (see
-    read_mesh_input: between triangles of different attributes or area bounds)."""
+    inputs.read_mesh: between triangles of different attributes or area bounds)."""
     if data is None or data.cell_triangles is None:
         return False
     helpers = int(np.count_nonzero(data.segment_markers == HELPER_MARKER))
@@ -508,26 +234,16 @@ def _check_mesh(arrays: MeshArrays, promised: Sequence[str]) -> dict[str, dict]:
     return summary
 
 
-def _warn_duplicates(n_dup: int, duplicate_of: np.ndarray | None = None) -> None:
-    if not n_dup:
-        return
-    where = ""
-    if duplicate_of is not None:
-        first = int(np.flatnonzero(duplicate_of >= 0)[0])
-        where = f" (first: vertex {first}, same as vertex {int(duplicate_of[first])})"
-    warnings.warn(f"{n_dup} duplicate vertex(es) ignored{where}", DuplicatePointsWarning, stacklevel=4)
-
-
 def _run_points(data: PSLG, options: Options, report: Report | None) -> MeshArrays:
     t1 = time.perf_counter()
     pts = data.points
-    check_triangulable(pts)
+    inputs.check_triangulable(pts)
     status, cells, neighbors, bfaces, markers, duplicate_of, n_duplicates, code, where = _pipeline.mesh_points(
         pts, hilbert_levels(len(pts)), data.point_markers, validation_enabled())
     if status == _pipeline.CHECK_FAILED:
-        raise_integrity_failure("Delaunay triangulation", code, where)
-    raise_for_delaunay_status(status, pts)
-    _warn_duplicates(n_duplicates, duplicate_of)
+        inputs.raise_integrity_failure("Delaunay triangulation", code, where)
+    inputs.raise_for_delaunay_status(status, pts)
+    inputs.warn_duplicates(pts, n_duplicates, duplicate_of)
     if report is not None:
         report.timings["Delaunay triangulation"] = time.perf_counter() - t1
         report.counts["duplicate vertices"] = n_duplicates
@@ -639,7 +355,7 @@ def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report | 
         if mesh.cell_attributes is not None:
             source["triangle_attributes"] = mesh.cell_attributes[:, :1]
         sub = options.replace(refine=True, pslg=True, area_constraints_from_input=True)
-        data = read_mesh_input(source, sub)
+        data = inputs.read_mesh(source)
         mesh = _run_pslg(data, sub, report, _refinement(sub, size, data.points))
     warnings.warn(f"-u: triangles still flagged after {MAX_USER_ROUNDS} rounds of refinement",
                   RefinementWarning, stacklevel=3)
@@ -651,8 +367,7 @@ def _run_pslg(data: PSLG, options: Options, report: Report | None, refinement: R
     t1 = time.perf_counter()
     if not options.pslg:
         # a point set: mesh its convex hull, whose edges act as segments (Triangle's rule)
-        data = PSLG(data.points, data.point_markers, data.point_attributes, _NO_SEGMENTS, _NO_MARKERS,
-                    _NO_HOLES, _NO_REGIONS)
+        data = data.without_constraints()
     res = constrained_delaunay(data, convex_hull=options.convex_hull or not options.pslg,
                                ignore_holes=options.ignore_holes, refinement=refinement,
                                progress=PROGRESS.get("callback"), triangle_layout=triangle_layout)
@@ -674,7 +389,7 @@ def _run_pslg(data: PSLG, options: Options, report: Report | None, refinement: R
                       f"than double precision can split (the first next to ({x:.17g}, {y:.17g})); the angle and "
                       "area bounds" + (" and the conforming Delaunay property" if options.conforming_delaunay else "")
                       + " are not met there", RefinementWarning, stacklevel=4)
-    _warn_duplicates(res.n_duplicates)
+    inputs.warn_duplicates(data.points, res.n_duplicates)
     with_attributes = data.cell_values is not None and not np.isnan(data.cell_values[:, 0]).all()
     regions = res.triangle_region if len(data.regions) or with_attributes else None
     return _finish(options, res.points, res.triangles, res.neighbors, res.bfaces, res.bface_markers,
@@ -702,18 +417,50 @@ def _finish(options, points, cells, neighbors, bfaces, bface_regions, markers, a
 
 def triangulate(source, switches: str | Sequence[str] | Options = "", *, size=None, unsuitable=None,
                 **options: Any) -> Grid:
-    """Triangulate ``source`` with Triangle-style ``switches``; returns a Grid.
+    """Triangulate ``source`` with Triangle-style ``switches``.
 
-    With ``o2`` the Grid is the same three-node mesh and ``grid.second_order`` holds
-    its six-node version (points with the edge midpoints appended, (m, 6) cells; see
-    Grid); without ``o2`` it is None.
+    Parameters
+    ----------
+    source : array_like, dict, Geometry, Grid, str or os.PathLike
+        (n, 2) points; a dict with PyPI triangle's keys (``vertices``, ``segments``,
+        ``holes``, ``regions``, ...; any other key is an error); a Geometry; a Grid
+        (with ``r``); or a path to a Triangle ``.node`` / ``.poly`` file (``x.node`` +
+        ``x.ele`` with ``r``). Every source is checked by the same rules
+        (:mod:`delmesh.inputs`).
+    switches : str, sequence of str or Options, default ""
+        e.g. ``"pq30a0.01"`` (a leading ``-`` is optional).
+    size : callable or float, optional
+        Mesh-size function h(x, y), vectorised (a priori local refinement).
+    unsuitable : callable, optional
+        Triangle's triunsuitable as a Python callable on arrays (see :func:`run`).
+    **options
+        Fields of :class:`~delmesh.Options` by name, overriding the switches
+        (``triangulate(pts, jettison_unused=True)``).
 
-    source: (n, 2) points; a dict with PyPI-triangle keys; a Geometry; a Grid (with -r);
-    or a path to a Triangle .node / .poly file (x.node + x.ele with -r).
-    switches: e.g. "pq30a0.01" (a leading '-' is optional); keyword options override
-    fields of Options by name (``triangulate(pts, jettison_unused=True)``).
-    size: mesh-size function h(x, y), vectorised (a priori local refinement).
-    unsuitable: Triangle's triunsuitable as a Python callable on arrays (see run).
+    Returns
+    -------
+    Grid
+        The mesh. With ``o2`` it is the same three-node mesh and ``grid.second_order``
+        holds its six-node version (points with the edge midpoints appended, (m, 6)
+        cells); without ``o2`` that is None.
+
+    Raises
+    ------
+    InvalidInputError
+        Bad input: the message names the table and its first offending row
+        (``"regions: region 0 has a non-finite attribute nan"``), the same on every
+        entry point.
+    DegenerateInputError
+        Fewer than three distinct vertices, or all collinear.
+    EmptyDomainError
+        Carving left no triangle (an outer boundary not closed by segments).
+    OptionsError
+        Unknown or impossible switches.
+
+    Warns
+    -----
+    DuplicatePointsWarning
+        Exact duplicate vertices were merged into their first occurrence.
     """
     grid, _ = run(source, make_options(switches, **options), size=size, unsuitable=unsuitable)
     return grid

@@ -1,66 +1,23 @@
 """The point-set stage: validate points, sort them, triangulate, hand back flat arrays.
 
 This module is the Python side of kernels/sort.py and kernels/delaunay.py: it checks
-and converts the input, copies the coordinates into Hilbert order (the largest single
-speed-up: the insertion loop then reads memory sequentially), calls the kernel and
-translates its internal vertex numbers back to the caller's.
+the input by the input layer's rules (inputs.py), copies the coordinates into Hilbert
+order (the largest single speed-up: the insertion loop then reads memory
+sequentially), calls the kernel and translates its internal vertex numbers back to the
+caller's.
 """
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from .errors import DegenerateInputError, InvalidInputError
+from . import inputs
 from .kernels import delaunay as _delaunay
 from .kernels import extract as _extract
-from .kernels.inputs import EXACT_RANGE, all_finite, in_exact_range, magnitude_range
 from .kernels.sort import hilbert_levels
-
-
-def validate_points(points, name: str = "points", check_finite: bool = True) -> np.ndarray:
-    """Return ``points`` as a writable C-contiguous (n, 2) float64 array (``points``
-    itself if it is one: the kernels take exactly that type), or raise InvalidInputError.
-
-    Accepts any array-like of real numbers with shape (n, 2). NaN and inf are rejected
-    with the index of the first offending point (without check_finite, not looked for:
-    for callers whose kernel checks them).
-    """
-    try:
-        arr = np.asarray(points)
-    except Exception as exc:  # ragged lists and the like
-        raise InvalidInputError(f"{name}: cannot be read as an array ({exc})") from None
-    kind = arr.dtype.kind  # (dtype kinds: np.issubdtype costs a microsecond a call)
-    if kind == "c":
-        raise InvalidInputError(f"{name}: complex coordinates are not allowed")
-    if kind not in "iuf":
-        raise InvalidInputError(f"{name}: expected real numbers, got dtype {arr.dtype}")
-    if arr.ndim != 2 or arr.shape[1] != 2:
-        raise InvalidInputError(f"{name}: expected shape (n, 2), got {arr.shape}")
-    arr = np.ascontiguousarray(arr, dtype=np.float64)
-    if not arr.flags.writeable:  # (a read-only array is another type to numba)
-        arr = arr.copy()
-    if check_finite and not all_finite(arr, 2):
-        finite = np.isfinite(arr).all(axis=1)  # (per row: 6x slower, so only on bad input)
-        bad = int(np.flatnonzero(~finite)[0])
-        raise InvalidInputError(
-            f"{name}: point {bad} has a non-finite coordinate {arr[bad].tolist()} "
-            f"({int((~finite).sum())} such points)"
-        )
-    return arr
-
-
-def check_exact_range(points: np.ndarray, name: str = "points") -> None:
-    """Raise InvalidInputError if the (n, 2) float64 points mix magnitudes too far apart
-    for exact arithmetic (a coordinate of 1e-300 next to 1.0): the mesh could be wrong."""
-    if not in_exact_range(points):
-        small, big = magnitude_range(points)
-        raise InvalidInputError(
-            f"{name}: coordinates range in magnitude from {small:.3g} to {big:.3g}, more than "
-            f"{EXACT_RANGE:.0e} apart, beyond the exact predicates' range; round the tiny "
-            f"coordinates to 0")
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,73 +74,89 @@ class PointTriangulation:
         return int(np.count_nonzero(self.duplicate_of >= 0))
 
 
-def check_triangulable(pts: np.ndarray) -> None:
-    """The checks before a Delaunay kernel runs on validated (n, 2) float64 points:
-    at least three of them (DegenerateInputError), magnitudes in the exact range."""
-    if len(pts) < 3:
-        raise DegenerateInputError(f"need at least 3 points to triangulate, got {len(pts)}")
-    check_exact_range(pts)
-
-
-def raise_for_delaunay_status(status: int, pts: np.ndarray) -> None:
-    """Turn triangulate_sorted's status into an exception (0: all went well)."""
-    if status == 1:
-        # the kernel stopped early; count the distinct points here (rare path)
-        n = len(pts)
-        n_distinct = len(np.unique(pts, axis=0))
-        if n_distinct < 3:
-            raise DegenerateInputError(
-                f"need at least 3 distinct points to triangulate, got {n_distinct} "
-                f"(of {n} points)"
-            )
-        raise DegenerateInputError(
-            f"all {n} points ({n_distinct} distinct) are collinear: there is no triangle"
-        )
-    if status != 0:  # a located point was found in no triangle: a bug, not bad input
-        raise RuntimeError("point location failed; please report this input as a bug")
-
-
 def triangulate_points(points, *, warn_duplicates: bool = True) -> PointTriangulation:
     """Delaunay triangulation of (n, 2) points; exact duplicates are merged (with a warning).
 
     Raises InvalidInputError for bad arrays and DegenerateInputError when fewer than
-    three distinct points remain or all points are collinear.
+    three distinct points remain or all points are collinear (see delmesh.inputs).
     """
-    pts = validate_points(points)
-    n = pts.shape[0]
-    check_triangulable(pts)
+    pts = inputs.coordinates(points)
+    inputs.check_triangulable(pts)
     (order, _, tri_vertex, twin, edge_mark, n_tri, dup_internal,
-     status) = _delaunay.triangulate_in_hilbert_order(pts, hilbert_levels(n))
-    raise_for_delaunay_status(status, pts)
+     status) = _delaunay.triangulate_in_hilbert_order(pts, hilbert_levels(len(pts)))
+    inputs.raise_for_delaunay_status(status, pts)
     duplicate_of, _ = _extract.duplicates_in_caller_order(order, dup_internal)
     result = PointTriangulation(pts, order, tri_vertex, twin, edge_mark, int(n_tri), duplicate_of)
-    if warn_duplicates and result.n_duplicates:
-        warnings.warn(
-            f"{result.n_duplicates} duplicate point(s) merged (first: point "
-            f"{int(np.flatnonzero(duplicate_of >= 0)[0])})",
-            DuplicatePointsWarning,
-            stacklevel=2,
-        )
+    if warn_duplicates:
+        inputs.warn_duplicates(pts, result.n_duplicates, duplicate_of)
     return result
 
 
-class DuplicatePointsWarning(UserWarning):
-    """Exact duplicate points were merged into one vertex."""
+def delaunay(points: ArrayLike) -> np.ndarray:
+    """Delaunay triangulation of a point set.
 
+    Every topological decision is an exact predicate, so the result is Delaunay for any
+    input.
 
-def delaunay(points) -> np.ndarray:
-    """Delaunay triangulation of (n, 2) points: (m, 3) int64 indices, counterclockwise.
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Finite real coordinates (the rules of :mod:`delmesh.inputs`).
 
-    Exact duplicates are merged (the first occurrence is used, with a warning); all
-    topological decisions use exact predicates, so the result is Delaunay for any input.
+    Returns
+    -------
+    numpy.ndarray
+        (m, 3) int64 point numbers of the triangles, counterclockwise.
+    {errors}
+    Examples
+    --------
+    >>> import delmesh
+    >>> delmesh.delaunay([[0, 0], [1, 0], [0, 1]]).tolist()
+    [[0, 1, 2]]
     """
     return triangulate_points(points).triangles
 
 
-def convex_hull(points) -> np.ndarray:
-    """Convex hull of (n, 2) points: (h,) int64 point indices in counterclockwise order.
+def convex_hull(points: ArrayLike) -> np.ndarray:
+    """Convex hull of a point set.
 
     Points in the middle of a straight hull edge are included (they are vertices of the
     triangulation's boundary), unlike scipy.spatial.ConvexHull.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Finite real coordinates, as for :func:`delaunay`.
+
+    Returns
+    -------
+    numpy.ndarray
+        (h,) int64 point numbers in counterclockwise order, from the smallest.
+    {errors}
+    Examples
+    --------
+    >>> import delmesh
+    >>> delmesh.convex_hull([[0, 0], [1, 0], [0, 1], [0.2, 0.2]]).tolist()
+    [0, 1, 2]
     """
     return triangulate_points(points).hull
+
+
+# (the errors and the warning of the two, written once)
+_ERRORS = """
+    Raises
+    ------
+    InvalidInputError
+        ``points`` is not an (n, 2) table of finite real numbers, or its magnitudes lie
+        too far apart for exact arithmetic.
+    DegenerateInputError
+        Fewer than three distinct points, or all of them collinear.
+
+    Warns
+    -----
+    DuplicatePointsWarning
+        Exact duplicates were merged (the first occurrence is used).
+"""
+for _function in (delaunay, convex_hull):
+    if _function.__doc__:  # (None under python -OO)
+        _function.__doc__ = _function.__doc__.replace("{errors}", _ERRORS)

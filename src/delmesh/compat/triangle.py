@@ -29,9 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from .. import mesher
+from .. import inputs, mesher
 from ..errors import EmptyDomainError, TriangleFileError
 from ..grid import edge_table
+from ..io import triangle_files as tf
 from ..triangulation import triangulate_points
 from ..voronoi_diagram import voronoi_of_triangulation
 from ._drawing import compare, comparev, plot, show_data
@@ -42,10 +43,6 @@ __all__ = ["triangulate", "delaunay", "convex_hull", "voronoi", "load", "loads",
 
 def _i32(a) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.int32)
-
-
-def _col(a, dtype) -> np.ndarray:
-    return np.ascontiguousarray(np.asarray(a).reshape(-1, 1), dtype=dtype)
 
 
 def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
@@ -155,7 +152,7 @@ def _without_triangles(tri: dict[str, Any], options) -> dict[str, np.ndarray]:
     (and attributes), their markers, and with -p the holes and regions as given. A vertex
     marker of 0 takes the marker of the first segment with a nonzero marker that ends
     there (segments without markers have marker 1), as in a mesh that has triangles."""
-    pslg = mesher.read_input(tri)
+    pslg = inputs.read(tri)
     out: dict[str, np.ndarray] = {}
     # (with -j there are none: no vertex is used by a triangle)
     if not options.no_node_output and not options.jettison_unused:
@@ -217,51 +214,6 @@ def voronoi(pts) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     return vor.vertices, _i32(vor.finite_edges), _i32(vor.ray_origins), np.array(vor.rays)
 
 
-def _as_dict(node=None, ele=None, poly=None, area=None, edge=None, neigh=None,
-             voronoi=None) -> dict[str, np.ndarray]:
-    """Build PyPI triangle's dict from parsed file data (any argument may be None)."""
-    out: dict[str, np.ndarray] = {}
-    if poly is not None:
-        if len(poly.points):
-            out["vertices"] = poly.points
-            if poly.point_attributes.shape[1]:
-                out["vertex_attributes"] = poly.point_attributes
-            if poly.point_markers is not None:
-                out["vertex_markers"] = _col(poly.point_markers, np.int32)
-        if len(poly.segments):
-            out["segments"] = _i32(poly.segments)
-            if poly.segment_markers is not None:
-                out["segment_markers"] = _col(poly.segment_markers, np.int32)
-        if len(poly.holes):
-            out["holes"] = poly.holes
-        if len(poly.regions):
-            out["regions"] = poly.regions
-    if node is not None:
-        out["vertices"] = node.points
-        if node.attributes.shape[1]:
-            out["vertex_attributes"] = node.attributes
-        if node.markers is not None:
-            out["vertex_markers"] = _col(node.markers, np.int32)
-    if ele is not None:
-        out["triangles"] = _i32(ele.triangles)
-        if ele.attributes.shape[1]:
-            out["triangle_attributes"] = ele.attributes
-    if area is not None:
-        out["triangle_max_area"] = _col(area, np.float64)
-    if edge is not None:
-        out["edges"] = _i32(edge.edges)
-        if edge.markers is not None:
-            out["edge_markers"] = _col(edge.markers, np.int32)
-    if neigh is not None:
-        out["neighbors"] = _i32(neigh)
-    if voronoi is not None:
-        rays = voronoi.edges[:, 1] < 0
-        out["edges"] = _i32(voronoi.edges[~rays])
-        out["ray_origins"] = _col(voronoi.edges[rays, 0], np.int32)
-        out["ray_directions"] = np.ascontiguousarray(voronoi.ray_directions[rays])
-    return out
-
-
 def _content_lines(text: str) -> list[list[str]]:
     """The whitespace-separated fields of each line of a Triangle file that has any,
     comments (from ``#``) left out."""
@@ -292,8 +244,6 @@ def _has_rays(text: str) -> bool:
 
 def _parse(texts: dict[str, tuple[str, str]]) -> dict[str, np.ndarray]:
     """Parse {extension: (text, name for error messages)} into PyPI triangle's dict."""
-    from ..io import triangle_files as tf
-
     def get(ext):
         return texts.get(ext, (None, None))
 
@@ -328,7 +278,7 @@ def _parse(texts: dict[str, tuple[str, str]]) -> dict[str, np.ndarray]:
         parsed["edge"] = tf.parse_edge(text, name, first_index=base, num_points=count)
     text, name = get("neigh")
     parsed["neigh"] = tf.parse_neigh(text, name, first_index=base) if text is not None else None
-    return _as_dict(**parsed)
+    return tf.as_dict(**parsed)
 
 
 def loads(node: str | None = None, ele: str | None = None, poly: str | None = None,

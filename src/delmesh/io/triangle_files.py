@@ -76,6 +76,7 @@ from typing import Callable, Iterator, Sequence, Union
 
 import numpy as np
 
+from delmesh import inputs
 from delmesh.errors import InvalidInputError, TriangleFileError
 
 __all__ = [
@@ -114,6 +115,10 @@ __all__ = [
     "write_neigh",
     "write_voronoi",
     "output_stem",
+    "as_dict",
+    "resolve_input",
+    "read_input",
+    "read_mesh_input",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -465,9 +470,13 @@ def _read_text(path: PathLike) -> tuple[str, str]:
     return data.decode("utf-8", errors="replace"), name
 
 
-def _check_base(first_index: int | None) -> None:
-    if first_index is not None and (first_index not in (0, 1) or isinstance(first_index, bool)):
+def _base(first_index: int | None, optional: bool = False) -> int | None:
+    """The first index of a file's numbering, 0 or 1 (None too, if optional: unknown)."""
+    if first_index is None and optional:
+        return None
+    if isinstance(first_index, bool) or first_index not in (0, 1):
         raise InvalidInputError(f"first_index must be 0 or 1, got {first_index!r}")
+    return int(first_index)
 
 
 # --------------------------------------------------------------------------
@@ -657,7 +666,7 @@ def _collect(lines: _Lines, count: int, width: int | Sequence[int], kind: str, p
 
 
 def _ele_from_lines(lines: _Lines, first_index: int | None, num_points: int | None) -> EleData:
-    _check_base(first_index)
+    _base(first_index, optional=True)
     line, tokens = lines.header(".ele", 3, "triangles, nodes per triangle, attributes")
     m = lines.count(tokens[0], line, "triangle count")
     corners = lines.int_(tokens[1], line, "nodes per triangle") if len(tokens) > 1 else 3
@@ -711,7 +720,7 @@ def _area_from_lines(lines: _Lines) -> np.ndarray:
 
 
 def _edge_from_lines(lines: _Lines, first_index: int | None, num_points: int | None) -> EdgeData:
-    _check_base(first_index)
+    _base(first_index, optional=True)
     line, tokens = lines.header(".edge", 2, "edges, boundary markers")
     e = lines.count(tokens[0], line, "edge count")
     nb = lines.flag(tokens[1], line, "boundary marker count") if len(tokens) > 1 else 0
@@ -742,7 +751,7 @@ def _edge_from_lines(lines: _Lines, first_index: int | None, num_points: int | N
 
 
 def _neigh_from_lines(lines: _Lines, first_index: int | None) -> np.ndarray:
-    _check_base(first_index)
+    _base(first_index, optional=True)
     line, tokens = lines.header(".neigh", 2, "triangles, neighbours per triangle")
     m = lines.count(tokens[0], line, "triangle count")
     if len(tokens) > 1:
@@ -1022,6 +1031,117 @@ def _sibling(path: str, extension: str) -> str:
 
 
 # --------------------------------------------------------------------------
+# Files as PyPI triangle's dicts (what the input layer, delmesh.inputs, takes)
+# --------------------------------------------------------------------------
+
+
+def as_dict(node: NodeData | None = None, ele: EleData | None = None, poly: PolyData | None = None,
+            area: np.ndarray | None = None, edge: EdgeData | None = None, neigh: np.ndarray | None = None,
+            voronoi: VoronoiData | None = None) -> dict[str, np.ndarray]:
+    """PyPI triangle's dict of parsed files (any argument may be None): its keys, int32
+    indices, (n, 1) int32 marker columns; absent sections leave their keys out. A
+    Voronoi diagram gives ``edges`` (the finite ones), ``ray_origins`` and
+    ``ray_directions``, as PyPI triangle's loader does."""
+    def column(a, dtype):
+        return np.ascontiguousarray(np.asarray(a).reshape(-1, 1), dtype=dtype)
+
+    def int32(a):
+        return np.ascontiguousarray(a, dtype=np.int32)
+
+    out: dict[str, np.ndarray] = {}
+    if poly is not None:
+        if len(poly.points):
+            out["vertices"] = poly.points
+            if poly.point_attributes.shape[1]:
+                out["vertex_attributes"] = poly.point_attributes
+            if poly.point_markers is not None:
+                out["vertex_markers"] = column(poly.point_markers, np.int32)
+        if len(poly.segments):
+            out["segments"] = int32(poly.segments)
+            if poly.segment_markers is not None:
+                out["segment_markers"] = column(poly.segment_markers, np.int32)
+        if len(poly.holes):
+            out["holes"] = poly.holes
+        if len(poly.regions):
+            out["regions"] = poly.regions
+    if node is not None:
+        out["vertices"] = node.points
+        if node.attributes.shape[1]:
+            out["vertex_attributes"] = node.attributes
+        if node.markers is not None:
+            out["vertex_markers"] = column(node.markers, np.int32)
+    if ele is not None:
+        out["triangles"] = int32(ele.triangles)
+        if ele.attributes.shape[1]:
+            out["triangle_attributes"] = ele.attributes
+    if area is not None:
+        out["triangle_max_area"] = column(area, np.float64)
+    if edge is not None:
+        out["edges"] = int32(edge.edges)
+        if edge.markers is not None:
+            out["edge_markers"] = column(edge.markers, np.int32)
+    if neigh is not None:
+        out["neighbors"] = int32(neigh)
+    if voronoi is not None:
+        rays = voronoi.edges[:, 1] < 0
+        out["edges"] = int32(voronoi.edges[~rays])
+        out["ray_origins"] = column(voronoi.edges[rays, 0], np.int32)
+        out["ray_directions"] = np.ascontiguousarray(voronoi.ray_directions[rays])
+    return out
+
+
+def resolve_input(path: PathLike, pslg: bool = True) -> str:
+    """The input file a name means, as Triangle resolves it: ``x.node`` and ``x.poly``
+    name themselves; a bare ``x`` is ``x.poly`` with ``pslg`` (-p) and ``x.node``
+    without, falling back to the other one, then to ``x`` itself."""
+    name = os.fspath(path)
+    if os.path.splitext(name)[1] not in (".node", ".poly"):
+        for ext in (".poly", ".node") if pslg else (".node", ".poly"):
+            if os.path.isfile(name + ext):
+                return name + ext
+    return name
+
+
+def read_input(path: PathLike, pslg: bool = True) -> dict[str, np.ndarray]:
+    """The PyPI-triangle dict (see :func:`as_dict`) of the input file ``path`` names (see
+    :func:`resolve_input`): a ``.poly`` file's PSLG, or a ``.node`` file's vertices.
+    Raises InvalidInputError if there is no such file, TriangleFileError if it is
+    malformed."""
+    name = resolve_input(path, pslg)
+    if not os.path.exists(name):
+        raise InvalidInputError(f"{os.fspath(path)}: no such file")
+    if name.endswith(".poly"):
+        return as_dict(poly=read_poly(name))
+    return as_dict(node=read_node(name))
+
+
+def read_mesh_input(path: PathLike, pslg: bool = False, areas: bool = False) -> dict[str, np.ndarray]:
+    """For -r: the PyPI-triangle dict (see :func:`as_dict`) of the mesh ``x.node`` +
+    ``x.ele`` (``path`` is ``x`` or one of ``x.node``, ``x.ele``, ``x.poly``,
+    ``x.area``), with ``x.poly``'s segments and holes if ``pslg`` and it exists, and
+    ``x.area``'s area bounds if ``areas`` (-a without a number: it must exist)."""
+    stem = os.fspath(path)
+    for ext in (".node", ".ele", ".poly", ".area"):
+        if stem.endswith(ext):
+            stem = stem[: -len(ext)]
+    node = read_node(stem + ".node")
+    ele = read_ele(stem + ".ele", first_index=node.first_index)
+    out = as_dict(node=node, ele=EleData(ele.triangles[:, :3], ele.attributes, ele.first_index))  # (corners)
+    if pslg and os.path.exists(stem + ".poly"):
+        poly = read_poly(stem + ".poly")
+        out.update({key: value for key, value in as_dict(poly=poly).items() if key in ("segments", "segment_markers",
+                                                                                        "holes")})
+    if areas:
+        if not os.path.exists(stem + ".area"):
+            raise InvalidInputError(f"-ra needs per-triangle areas: {stem}.area does not exist")
+        bounds = read_area(stem + ".area")
+        if len(bounds) != len(ele.triangles):
+            raise InvalidInputError(f"{stem}.area has {len(bounds)} entries for {len(ele.triangles)} triangles")
+        out["triangle_max_area"] = bounds
+    return out
+
+
+# --------------------------------------------------------------------------
 # Formatting (text) and writing (atomic files)
 # --------------------------------------------------------------------------
 #
@@ -1030,91 +1150,21 @@ def _sibling(path: str, extension: str) -> str:
 # for every float64 to read back bit for bit.
 
 
-def _float_array(values, name: str, ncols: int | None) -> np.ndarray:
-    """values as float64 of shape (n, ncols), or (n,) when ncols is None; all finite."""
-    try:
-        arr = np.asarray(values, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name} must be an array of numbers") from exc
-    if ncols is None:
-        if arr.ndim != 1:
-            raise InvalidInputError(f"{name} must have shape (m,), got {arr.shape}")
-    else:
-        if arr.size == 0 and arr.ndim != 2:
-            arr = arr.reshape(0, ncols)
-        if arr.ndim != 2 or arr.shape[1] != ncols:
-            raise InvalidInputError(f"{name} must have shape (n, {ncols}), got {arr.shape}")
-    if not np.isfinite(arr).all():
-        bad = tuple(int(b) for b in np.argwhere(~np.isfinite(arr))[0])
-        raise InvalidInputError(f"{name} has a NaN or infinite value at {bad}")
-    return arr
-
-
-def _int_array(values, name: str, ncols: Sequence[int] | None) -> np.ndarray:
-    """values as int64 of shape (n, c) with c in ncols, or (n,) when ncols is None."""
-    arr = np.asarray(values)
-    if arr.size == 0:
-        if ncols is None:
-            return np.empty(0, dtype=np.int64)
-        cols = arr.shape[1] if arr.ndim == 2 and arr.shape[1] in ncols else ncols[0]
-        return np.empty((0, cols), dtype=np.int64)
-    if not np.issubdtype(arr.dtype, np.integer):
-        integral = (
-            np.issubdtype(arr.dtype, np.floating)
-            and np.isfinite(arr).all()
-            and np.array_equal(arr, np.floor(arr))
-        )
-        if not integral:
-            raise InvalidInputError(f"{name} must hold integers, got dtype {arr.dtype}")
-    arr = arr.astype(np.int64)
-    if ncols is None:
-        if arr.ndim != 1:
-            raise InvalidInputError(f"{name} must have shape (n,), got {arr.shape}")
-    elif arr.ndim != 2 or arr.shape[1] not in ncols:
-        want = " or ".join(f"(n, {c})" for c in ncols)
-        raise InvalidInputError(f"{name} must have shape {want}, got {arr.shape}")
-    return arr
-
-
-def _markers_array(markers, n: int, name: str) -> np.ndarray | None:
+def _markers_column(markers, n: int, name: str, noun: str) -> np.ndarray | None:
+    """Markers to write, (n,) int64 that fit in 32 bits (the format's), or None (no column)."""
     if markers is None:
         return None
-    arr = _int_array(markers, name, None)
-    if arr.shape != (n,):
-        raise InvalidInputError(f"{name} must have shape ({n},), got {arr.shape}")
-    if arr.size and (arr.min() < _INT32_MIN or arr.max() > _INT32_MAX):
-        raise InvalidInputError(f"{name} must fit in 32-bit integers")
+    arr = inputs.markers(markers, n, name, noun)
+    inputs.fits_int32(arr, name)
     return arr
 
 
-def _attributes_array(attributes, n: int, name: str) -> np.ndarray:
-    if attributes is None:
-        return np.empty((n, 0), dtype=np.float64)
-    arr = np.asarray(attributes, dtype=np.float64)
-    if arr.ndim == 1 and arr.shape[0] == n:
-        arr = arr.reshape(n, 1)
-    if arr.ndim != 2 or arr.shape[0] != n:
-        raise InvalidInputError(f"{name} must have shape ({n}, na), got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise InvalidInputError(f"{name} has a NaN or infinite value")
+def _indices(values, name: str, widths: int | tuple[int, ...], count: int | None, noun: str,
+             of: str = "vertex", low: int = 0) -> np.ndarray:
+    """Index rows to write (see inputs.index_rows), within 32 bits."""
+    arr = inputs.index_rows(values, name, widths, count, noun, of, low)
+    inputs.fits_int32(arr, name)
     return arr
-
-
-def _base(first_index: int) -> int:
-    if isinstance(first_index, bool) or first_index not in (0, 1):
-        raise InvalidInputError(f"first_index must be 0 or 1, got {first_index!r}")
-    return int(first_index)
-
-
-def _check_indices(arr: np.ndarray, count: int | None, name: str, what: str = "vertices") -> None:
-    if arr.size == 0:
-        return
-    if arr.min() < 0:
-        raise InvalidInputError(f"{name} has a negative index {int(arr.min())}")
-    if count is not None and arr.max() >= count:
-        raise InvalidInputError(f"{name} has index {int(arr.max())}, but there are only {count} {what}")
-    if arr.max() >= _INT32_MAX:
-        raise InvalidInputError(f"{name} has an index too large for 32 bits")
 
 
 def _footer(command: str | None) -> list[str]:
@@ -1163,10 +1213,10 @@ def format_node(points, attributes=None, markers=None, first_index: int = 1,
     ``first_index``. ``command``, if given, adds ``# Generated by delmesh <command>``.
     """
     base = _base(first_index)
-    pts = _float_array(points, "points", 2)
+    pts = inputs.coordinates(points, "points")
     n = pts.shape[0]
-    attrs = _attributes_array(attributes, n, "attributes")
-    marks = _markers_array(markers, n, "markers")
+    attrs = inputs.attributes(attributes, n, "attributes", "vertex")
+    marks = _markers_column(markers, n, "markers", "vertex")
     lines = [f"{n}  2  {attrs.shape[1]}  {0 if marks is None else 1}"]
     lines += _vertex_lines(pts, attrs, marks, base)
     lines += _footer(command)
@@ -1181,10 +1231,9 @@ def format_ele(triangles, attributes=None, first_index: int = 1,
     attributes (m,na) float or None.
     """
     base = _base(first_index)
-    tri = _int_array(triangles, "triangles", (3, 6))
-    _check_indices(tri, None, "triangles")
+    tri = _indices(triangles, "triangles", (3, 6), None, "triangle")
     m, corners = tri.shape
-    attrs = _attributes_array(attributes, m, "attributes")
+    attrs = inputs.attributes(attributes, m, "attributes", "triangle")
     lines = [f"{m}  {corners}  {attrs.shape[1]}"]
     fmt = "%4d   " + "  %4d" * corners + "  %.17g" * attrs.shape[1]
     lines += _item_lines(fmt, base, tri + base, attrs)
@@ -1199,9 +1248,11 @@ def format_poly(segments, segment_markers=None, holes=None, regions=None, points
 
     segments (k,2) zero-based ints; segment_markers (k,) ints or None;
     holes (h,2) floats or None; regions (r,4) rows ``[x, y, attribute,
-    max_area]`` or (r,3) rows ``[x, y, attribute]``; a max_area of NaN, or a
-    missing one, means "no area constraint" and is written as -1 (a negative
-    bound is Triangle's "no constraint"). points (n,2) or None: None writes a
+    max_area]`` or (r,3) rows ``[x, y, attribute]``, all values finite (the rules
+    of :mod:`delmesh.inputs`); a missing max_area means "no area constraint" and is
+    written as -1 (a bound <= 0 is Triangle's "no constraint"; it is written as it
+    is). Every array is checked as the input layer checks it (InvalidInputError).
+    points (n,2) or None: None writes a
     vertex count of 0, meaning the vertices are in the ``.node`` file of the
     same stem, as in the ``.poly`` files Triangle writes (so does an empty
     ``points``: the format cannot express an empty vertex list).
@@ -1210,9 +1261,9 @@ def format_poly(segments, segment_markers=None, holes=None, regions=None, points
     regions.
     """
     base = _base(first_index)
-    seg = _int_array(segments, "segments", (2,))
+    seg = _indices(segments, "segments", 2, None, "segment")
     k = seg.shape[0]
-    smarks = _markers_array(segment_markers, k, "segment_markers")
+    smarks = _markers_column(segment_markers, k, "segment_markers", "segment")
     lines: list[str] = []
     if points is None:
         if point_markers is not None or point_attributes is not None:
@@ -1220,33 +1271,23 @@ def format_poly(segments, segment_markers=None, holes=None, regions=None, points
         npts = None
         lines.append(f"0  2  0  {0 if smarks is None else 1}")
     else:
-        pts = _float_array(points, "points", 2)
+        pts = inputs.coordinates(points, "points")
         npts = pts.shape[0]
-        attrs = _attributes_array(point_attributes, npts, "point_attributes")
-        pmarks = _markers_array(point_markers, npts, "point_markers")
+        attrs = inputs.attributes(point_attributes, npts, "point_attributes", "vertex")
+        pmarks = _markers_column(point_markers, npts, "point_markers", "vertex")
         lines.append(f"{npts}  2  {attrs.shape[1]}  {0 if pmarks is None else 1}")
         lines += _vertex_lines(pts, attrs, pmarks, base)
-    _check_indices(seg, npts, "segments")
+        seg = _indices(seg, "segments", 2, npts, "segment")
     lines.append(f"{k}  {0 if smarks is None else 1}")
     if smarks is None:
         lines += _item_lines("%4d    %4d  %4d", base, seg + base)
     else:
         lines += _item_lines("%4d    %4d  %4d    %d", base, seg + base, smarks)
-    hole_arr = np.empty((0, 2)) if holes is None else _float_array(holes, "holes", 2)
+    hole_arr = inputs.holes(holes)
     lines.append(f"{hole_arr.shape[0]}")
     lines += _item_lines("%4d    %.17g  %.17g", base, hole_arr)
     if regions is not None:
-        reg = np.asarray(regions, dtype=np.float64)
-        if reg.size == 0:
-            reg = np.empty((0, 4))
-        if reg.ndim != 2 or reg.shape[1] not in (3, 4):
-            raise InvalidInputError(f"regions must have shape (r, 4) or (r, 3), got {reg.shape}")
-        if reg.shape[1] == 3:
-            reg = np.column_stack([reg, np.full(reg.shape[0], -1.0)])
-        else:
-            reg = reg.copy()
-            reg[np.isnan(reg[:, 3]), 3] = -1.0
-        reg = _float_array(reg, "regions", 4)
+        reg = inputs.regions(regions, as_given=True)
         if reg.shape[0]:
             lines.append(f"{reg.shape[0]}")
             lines += _item_lines("%4d    %.17g  %.17g  %.17g  %.17g", base, reg)
@@ -1257,7 +1298,7 @@ def format_poly(segments, segment_markers=None, holes=None, regions=None, points
 def format_area(areas, first_index: int = 1, *, command: str | None = None) -> str:
     """Return the text of an ``.area`` file; areas (m,) float (<= 0: no constraint)."""
     base = _base(first_index)
-    arr = _float_array(areas, "areas", None)
+    arr = inputs.values(areas, None, "areas", "triangle")
     lines = [f"{arr.shape[0]}"]
     lines += _item_lines("%4d    %.17g", base, arr)
     lines += _footer(command)
@@ -1267,10 +1308,9 @@ def format_area(areas, first_index: int = 1, *, command: str | None = None) -> s
 def format_edge(edges, markers=None, first_index: int = 1, *, command: str | None = None) -> str:
     """Return the text of an ``.edge`` file; edges (e,2) zero-based ints, markers (e,) or None."""
     base = _base(first_index)
-    arr = _int_array(edges, "edges", (2,))
-    _check_indices(arr, None, "edges")
+    arr = _indices(edges, "edges", 2, None, "edge")
     e = arr.shape[0]
-    marks = _markers_array(markers, e, "markers")
+    marks = _markers_column(markers, e, "markers", "edge")
     lines = [f"{e}  {0 if marks is None else 1}"]
     if marks is None:
         lines += _item_lines("%4d   %4d  %4d", base, arr + base)
@@ -1283,10 +1323,9 @@ def format_edge(edges, markers=None, first_index: int = 1, *, command: str | Non
 def format_neigh(neighbors, first_index: int = 1, *, command: str | None = None) -> str:
     """Return the text of a ``.neigh`` file; neighbors (m,3) zero-based ints, -1 for none."""
     base = _base(first_index)
-    arr = _int_array(neighbors, "neighbors", (3,))
+    arr = _indices(neighbors, "neighbors", 3, None, "triangle", "triangle", low=-1)
     m = arr.shape[0]
-    if arr.size and (arr.min() < -1 or arr.max() >= m):
-        raise InvalidInputError(f"neighbors must lie in -1..{m - 1}")
+    inputs.index_rows(arr, "neighbors", 3, m, "triangle", "triangle", low=-1)  # (within its own rows)
     shifted = np.where(arr >= 0, arr + base, -1)
     lines = [f"{m}  3"]
     lines += _item_lines("%4d    %4d  %4d  %4d", base, shifted)
@@ -1297,10 +1336,8 @@ def format_neigh(neighbors, first_index: int = 1, *, command: str | None = None)
 def format_off(points, triangles) -> str:
     """Return the text of a Geomview ``.off`` file (switch -g): points (n,2) as z = 0
     vertices, triangles (m,3) zero-based (OFF numbers vertices from 0 whatever -z says)."""
-    pts = _float_array(points, "points", 2)
-    tri = _int_array(triangles, "triangles", (3,))
-    if tri.size and (tri.min() < 0 or tri.max() >= len(pts)):
-        raise InvalidInputError(f"triangle vertex index out of range 0..{len(pts) - 1}")
+    pts = inputs.coordinates(points, "points")
+    tri = inputs.index_rows(triangles, "triangles", 3, len(pts), "triangle")
     lines = ["OFF", f"{len(pts)}  {len(tri)}  0"]
     lines += ["%.17g  %.17g  0" % (x, y) for x, y in pts.tolist()]
     lines += [f"3   {a}  {b}  {c}" for a, b, c in tri.tolist()]
@@ -1316,15 +1353,14 @@ def format_voronoi(vertices, edges, ray_directions, first_index: int = 1, *,
     None when there are no rays); attributes (nv,na) float or None.
     """
     base = _base(first_index)
-    verts = _float_array(vertices, "vertices", 2)
+    verts = inputs.coordinates(vertices, "vertices", "Voronoi vertex")
     nv = verts.shape[0]
-    attrs = _attributes_array(attributes, nv, "attributes")
-    arr = _int_array(edges, "edges", (2,))
+    attrs = inputs.attributes(attributes, nv, "attributes", "Voronoi vertex")
+    # (-1: the missing end of a ray, only in the second column)
+    arr = _indices(edges, "edges", 2, nv, "edge", "Voronoi vertex", low=-1)
+    inputs.index_rows(arr[:, :1], "edges", 1, nv, "edge", "Voronoi vertex")
     e = arr.shape[0]
     rays = arr[:, 1] == -1
-    if e:
-        _check_indices(arr[:, 0], nv, "edges", "Voronoi vertices")
-        _check_indices(arr[~rays, 1], nv, "edges", "Voronoi vertices")
     if ray_directions is None:
         if rays.any():
             raise InvalidInputError("ray_directions is required when edges contain rays")
