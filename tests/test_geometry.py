@@ -13,6 +13,7 @@ import pytest
 import delmesh.geometry as geometry_module
 from delmesh.errors import InvalidInputError
 from delmesh.geometry import Geometry, GeometryWarning
+from delmesh.inputs import DuplicatePointsWarning
 from delmesh.io.triangle_files import read_poly
 
 DATA = Path(__file__).parent / "data"
@@ -171,7 +172,7 @@ def test_from_poly_with_separate_node_file(tmp_path):
 def test_from_poly_duplicate_vertices_are_merged_with_warning(tmp_path):
     path = tmp_path / "d.poly"
     path.write_text("4 2 0 0\n1 0 0\n2 1 0\n3 0 1\n4 0 0\n3 0\n1 1 2\n2 2 3\n3 3 4\n")
-    with pytest.warns(GeometryWarning, match=r"3 -> 0"):
+    with pytest.warns(DuplicatePointsWarning, match=r"^1 duplicate vertex\(es\) merged \(first: vertex 3, same as vertex 0\)$"):
         g = Geometry.from_poly(path)
     assert g.points.shape == (3, 2)
     np.testing.assert_array_equal(g.segments, [[0, 1], [1, 2], [2, 0]])
@@ -266,37 +267,40 @@ def test_from_dict_extras():
     assert g.holes.shape == (0, 2)
     np.testing.assert_array_equal(g.regions, [[0.2, 0.2, 3, -1]])
     g = Geometry.from_dict({"vertices": [[0, 0], [1, 0], [0, 1]],
-                            "regions": [[0.2, 0.2, 3, 0], [0.1, 0.1, 4, np.nan]]})
+                            "regions": [[0.2, 0.2, 3, 0], [0.1, 0.1, 4, -2]]})
     np.testing.assert_array_equal(g.regions[:, 3], [-1, -1])
 
 
 @pytest.mark.parametrize(
     "d, match",
     [
-        ({"segments": [[0, 1]]}, "vertices"),
-        ({"vertices": [[0, 0], [np.nan, 1]]}, r"vertices\[1\].*not finite"),
-        ({"vertices": [[0, 0], [np.inf, 1]]}, r"vertices\[1\]"),
-        ({"vertices": [[0, 0, 0]]}, r"shape \(m, 2\)"),
+        ({"segments": [[0, 1]]}, r"^input dict: no 'vertices' entry"),
+        ({"vertices": [[0, 0], [np.nan, 1]]}, r"^vertices: vertex 1 has a non-finite coordinate \[nan, 1.0\]$"),
+        ({"vertices": [[0, 0], [np.inf, 1]]}, r"^vertices: vertex 1 has a non-finite coordinate \[inf, 1.0\]$"),
+        ({"vertices": [[0, 0, 0]]}, r"^vertices: expected shape \(n, 2\), got \(1, 3\)$"),
         ({"vertices": [["a", "b"]]}, "real numbers"),
         ({"vertices": [[0, 0], [1, 0]], "segments": [[0, 1], [1, 2]]},
-         r"segments\[1\] = \(1, 2\): endpoint 2 is out of range"),
+         r"^segments: segment 1 \(1, 2\) refers to vertex 2, out of range 0..1$"),
         ({"vertices": [[0, 0], [1, 0]], "segments": [[-1, 1]]},
-         r"segments\[0\] = \(-1, 1\): endpoint -1"),
-        ({"vertices": [[0, 0], [1, 0]], "segments": [[0, 1.5]]}, "integers"),
+         r"^segments: segment 0 \(-1, 1\) refers to vertex -1, out of range 0..1$"),
+        ({"vertices": [[0, 0], [1, 0]], "segments": [[0, 1.5]]}, r"^segments: segment 0 has a non-integer value 1.5$"),
         ({"vertices": [[0, 0], [1, 0]], "segments": [[0, 1, 1]]}, r"shape \(k, 2\)"),
-        ({"vertices": [[0, 0], [1, 0]], "segments": [[True, False]]}, "real numbers"),
-        ({"vertices": [[0, 0], [1, 0]], "segment_markers": [1]}, "without segments"),
+        ({"vertices": [[0, 0], [1, 0]], "segments": [[True, False]]}, "expected integers, got dtype bool"),
+        ({"vertices": [[0, 0], [1, 0]], "segment_markers": [1]}, r"^segment_markers: expected shape \(0,\)"),
         ({"vertices": [[0, 0], [1, 0]], "segments": [[0, 1]], "segment_markers": [1, 2]},
-         "segment_markers must have shape"),
-        ({"vertices": [[0, 0], [1, 0]], "vertex_markers": [1]}, "vertex_markers must have shape"),
-        ({"vertices": [[0, 0], [1, 0]], "vertex_markers": [1, 0.5]}, "integers"),
-        ({"vertices": [[0, 0], [1, 0]], "vertex_attributes": [[1], [np.nan]]}, "not finite"),
-        ({"vertices": [[0, 0], [1, 0]], "holes": [[np.nan, 0]]}, r"holes\[0\].*not finite"),
-        ({"vertices": [[0, 0], [1, 0]], "holes": [[0, 0, 0]]}, r"holes must have shape"),
+         r"^segment_markers: expected shape \(1,\) or \(1, 1\), got \(2,\)$"),
+        ({"vertices": [[0, 0], [1, 0]], "vertex_markers": [1]}, r"^vertex_markers: expected shape \(2,\)"),
+        ({"vertices": [[0, 0], [1, 0]], "vertex_markers": [1, 0.5]}, r"^vertex_markers: vertex 1 has a non-integer"),
+        ({"vertices": [[0, 0], [1, 0]], "vertex_attributes": [[1], [np.nan]]},
+         r"^vertex_attributes: vertex 1 has a non-finite value nan$"),
+        ({"vertices": [[0, 0], [1, 0]], "holes": [[np.nan, 0]]}, r"^holes: hole 0 has a non-finite coordinate"),
+        ({"vertices": [[0, 0], [1, 0]], "holes": [[0, 0, 0]]}, r"^holes: expected shape \(h, 2\)"),
         ({"vertices": [[0, 0], [1, 0]], "regions": [[0, np.inf, 1, 1]]},
-         r"regions\[0\].*not finite"),
-        ({"vertices": [[0, 0], [1, 0]], "regions": [[0, 0]]}, r"regions must have shape"),
-        ({"vertices": [[0, 0]], "vertex_marker": [1]}, "unknown key"),
+         r"^regions: region 0 has a non-finite coordinate \[0.0, inf\]$"),
+        ({"vertices": [[0, 0], [1, 0]], "regions": [[0, 0, 1, np.nan]]},
+         r"^regions: region 0 has a non-finite maximum area nan$"),
+        ({"vertices": [[0, 0], [1, 0]], "regions": [[0, 0]]}, r"^regions: expected shape \(r, 4\) or \(r, 3\)"),
+        ({"vertices": [[0, 0]], "vertex_marker": [1]}, r"^input dict: unknown key\(s\) \['vertex_marker'\]"),
     ],
 )
 def test_from_dict_bad_input(d, match):
@@ -305,7 +309,7 @@ def test_from_dict_bad_input(d, match):
 
 
 def test_from_dict_not_a_mapping():
-    with pytest.raises(InvalidInputError, match="mapping"):
+    with pytest.raises(InvalidInputError, match="expected a dict of PyPI triangle's keys, got list"):
         Geometry.from_dict([[0, 0]])
 
 
@@ -536,8 +540,8 @@ def test_add_segments_bulk_path():
 @pytest.mark.parametrize(
     "i, j, match",
     [
-        (0, 3, r"segment \(0, 3\): endpoint 3 is out of range.*3 point"),
-        (-1, 1, r"segment \(-1, 1\): endpoint -1 is out of range"),
+        (0, 3, r"^segments: segment 0 \(0, 3\) refers to vertex 3, out of range 0..2$"),
+        (-1, 1, r"^segments: segment 0 \(-1, 1\) refers to vertex -1, out of range 0..2$"),
         (0, 1.0, "must be an integer"),
         (0.5, 1, "must be an integer"),
         ("0", 1, "must be an integer"),
@@ -564,11 +568,11 @@ def test_add_segment_bad_marker():
 def test_add_segments_bad_input():
     g = Geometry()
     g.add_points([[0, 0], [1, 0], [0, 1]])
-    with pytest.raises(InvalidInputError, match=r"segments\[1\] = \(1, 7\): endpoint 7"):
+    with pytest.raises(InvalidInputError, match=r"segments: segment 1 \(1, 7\) refers to vertex 7, out of range 0..2"):
         g.add_segments([[0, 1], [1, 7]])
     with pytest.raises(InvalidInputError, match=r"shape \(k, 2\)"):
         g.add_segments([0, 1, 2])
-    with pytest.raises(InvalidInputError, match="segment regions must have shape"):
+    with pytest.raises(InvalidInputError, match=r"segment_markers: expected shape \(2,\)"):
         g.add_segments([[0, 1], [1, 2]], regions=[1, 2, 3])
     assert g.segments.shape == (0, 2)
 
@@ -612,7 +616,7 @@ def test_rectangle_corners_are_sorted_and_default_regions():
     np.testing.assert_array_equal(g.segment_markers, [1, 2, 3, 4])
     with pytest.raises(InvalidInputError, match="zero area"):
         g.add_rectangle(0, 0, 0, 1)
-    with pytest.raises(InvalidInputError, match="regions must have shape"):
+    with pytest.raises(InvalidInputError, match=r"regions: expected shape \(4,\)"):
         g.add_rectangle(0, 0, 1, 1, regions=(1, 2, 3))
 
 
@@ -689,9 +693,9 @@ def test_polyline_collapse_warns():
     [
         ([[0, 0]], False, "at least 2"),
         ([[0, 0], [1, 0]], True, "at least 3"),
-        ([[0, 0], [1, np.nan], [0, 1]], True, r"points_xy\[1\].*not finite"),
-        ([[0, 0, 0], [1, 0, 0]], False, r"shape \(m, 2\)"),
-        ([], False, r"shape \(m, 2\)"),
+        ([[0, 0], [1, np.nan], [0, 1]], True, r"^vertices: vertex 1 has a non-finite coordinate \[1.0, nan\]$"),
+        ([[0, 0, 0], [1, 0, 0]], False, r"shape \(n, 2\)"),
+        ([], False, "at least 2 points, got 0"),
         ([[0, 0], [1]], False, "regular array|shape"),
     ],
 )
@@ -716,7 +720,7 @@ def test_polyline_bad_input_changes_nothing(pts, closed, match):
         ((0, np.inf), {}, "finite"),
         (("1", 0), {}, "real number"),
         ((0, 0), {"marker": 1.5}, "integer"),
-        ((0, 0), {"attributes": (np.nan,)}, "not finite"),
+        ((0, 0), {"attributes": (np.nan,)}, "vertex 0 has a non-finite value nan"),
         ((0, 0), {"attributes": 3.0}, "sequence"),
     ],
 )
@@ -757,7 +761,7 @@ def test_add_points_markers_and_return_dtype():
     assert idx.dtype == np.int64
     np.testing.assert_array_equal(g.point_markers, [1, 2, 3])
     assert g.add_points(np.zeros((0, 2))).shape == (0,)
-    with pytest.raises(InvalidInputError, match="markers must have shape"):
+    with pytest.raises(InvalidInputError, match=r"vertex_markers: expected shape \(1,\)"):
         g.add_points([[5, 5]], markers=[1, 2])
 
 
@@ -775,13 +779,12 @@ def test_holes_and_regions():
 @pytest.mark.parametrize(
     "call, match",
     [
-        (lambda g: g.add_hole(np.nan, 0), "hole x must be finite"),
-        (lambda g: g.add_hole(0, np.inf), "hole y must be finite"),
-        (lambda g: g.add_region(np.nan, 0, 1), "region x must be finite"),
-        (lambda g: g.add_region(0, 0, np.nan), "region number must be finite"),
-        (lambda g: g.add_region(0, 0, 1, max_area=0.0), "max_area must be positive"),
-        (lambda g: g.add_region(0, 0, 1, max_area=-2.0), "max_area must be positive"),
-        (lambda g: g.add_region(0, 0, 1, max_area=np.nan), "max_area must be finite"),
+        (lambda g: g.add_hole(np.nan, 0), r"^holes: hole 0 has a non-finite coordinate \[nan, 0.0\]$"),
+        (lambda g: g.add_hole(0, np.inf), r"^holes: hole 0 has a non-finite coordinate \[0.0, inf\]$"),
+        (lambda g: g.add_region(np.nan, 0, 1), r"^regions: region 0 has a non-finite coordinate \[nan, 0.0\]$"),
+        (lambda g: g.add_region(0, 0, np.nan), r"^regions: region 0 has a non-finite attribute nan$"),
+        (lambda g: g.add_region(0, 0, 1, max_area=np.nan), r"^regions: region 0 has a non-finite maximum area nan$"),
+        (lambda g: g.add_region(0, 0, 1, max_area=np.inf), r"^regions: region 0 has a non-finite maximum area inf$"),
         (lambda g: g.set_point_marker(5, 1), "point index 5 is out of range"),
         (lambda g: g.set_point_marker(0, "x"), "integer"),
         (lambda g: Geometry(tol=-1), "tol"),
@@ -847,7 +850,7 @@ def test_cached_views_follow_changes():
 def test_to_dict_int32_overflow():
     g = Geometry()
     g.add_point(0, 0, marker=2**40)
-    with pytest.raises(InvalidInputError, match="int32"):
+    with pytest.raises(InvalidInputError, match="do not fit in 32-bit integers"):
         g.to_dict()
 
 

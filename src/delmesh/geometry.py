@@ -89,26 +89,19 @@ geometry is changed.
 from __future__ import annotations
 
 import math
-import numbers
-import operator
 import os
-import sys
-import warnings
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence, Union
 
 import numpy as np
 
+from delmesh import inputs
 from delmesh.errors import InvalidInputError
+from delmesh.io.triangle_files import read_poly
 
 __all__ = ["Geometry", "GeometryWarning"]
 
 PathLike = Union[str, "os.PathLike[str]"]
-
-_INT64_MIN = -(2**63)
-_INT64_MAX = 2**63 - 1
-_INT32_MIN = -(2**31)
-_INT32_MAX = 2**31 - 1
 
 # Bulk calls adding at least this fraction of the stored point count use the
 # vectorised merge; smaller ones go point by point through the dict hash.
@@ -120,158 +113,8 @@ class GeometryWarning(UserWarning):
 
 
 def _warn(message: str) -> None:
-    """Issue a GeometryWarning attributed to the first caller outside this module."""
-    frame = sys._getframe(1)
-    level = 2
-    while frame is not None and frame.f_globals.get("__name__") == __name__:
-        frame = frame.f_back
-        level += 1
-    warnings.warn(message, GeometryWarning, stacklevel=level)
-
-
-# --------------------------------------------------------------------------
-# Validation helpers
-# --------------------------------------------------------------------------
-
-
-def _index(value: Any, what: str) -> int:
-    """``value`` as a Python int; bools and non-integers are rejected."""
-    if isinstance(value, (bool, np.bool_)):
-        raise InvalidInputError(f"{what} must be an integer, got {value!r}")
-    try:
-        return operator.index(value)
-    except TypeError:
-        raise InvalidInputError(f"{what} must be an integer, got {value!r}") from None
-
-
-def _marker(value: Any, what: str) -> int:
-    result = _index(value, what)
-    if not (_INT64_MIN <= result <= _INT64_MAX):
-        raise InvalidInputError(f"{what} {result} does not fit in 64 bits")
-    return result
-
-
-def _real(value: Any, what: str) -> float:
-    """``value`` as a finite Python float."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise InvalidInputError(f"{what} must be a real number, got {value!r}")
-    result = float(value)
-    if not math.isfinite(result):
-        raise InvalidInputError(f"{what} must be finite, got {result!r}")
-    return result
-
-
-def _numeric(value: Any, what: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value)
-    except (ValueError, TypeError) as exc:  # ragged lists
-        raise InvalidInputError(f"{what} is not a regular array of numbers: {exc}") from None
-    if arr.dtype == np.bool_ or not (
-        np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)
-    ):
-        raise InvalidInputError(f"{what} must hold real numbers, got dtype {arr.dtype}")
-    return arr
-
-
-def _float_table(value: Any, what: str, columns: int, allow_empty_list: bool = True) -> np.ndarray:
-    """A (m, columns) finite float64 array; ``[]`` is accepted as (0, columns)."""
-    arr = _numeric(value, what)
-    if arr.size == 0 and allow_empty_list and arr.ndim <= 2:
-        if arr.ndim == 2 and arr.shape[1] not in (0, columns):
-            raise InvalidInputError(f"{what} must have shape (m, {columns}), got {arr.shape}")
-        return np.empty((0, columns), dtype=np.float64)
-    if arr.ndim != 2 or arr.shape[1] != columns:
-        raise InvalidInputError(f"{what} must have shape (m, {columns}), got {arr.shape}")
-    arr = np.array(arr, dtype=np.float64)
-    bad = ~np.isfinite(arr).all(axis=1)
-    if bad.any():
-        row = int(np.flatnonzero(bad)[0])
-        raise InvalidInputError(
-            f"{what}[{row}] = {arr[row].tolist()} is not finite (NaN or infinite value)"
-        )
-    return arr
-
-
-def _int_values(value: Any, what: str) -> np.ndarray:
-    """An int64 array of the same shape; integral floats are accepted, others rejected."""
-    arr = _numeric(value, what)
-    if arr.size == 0:
-        return np.zeros(arr.shape, dtype=np.int64)
-    if np.issubdtype(arr.dtype, np.floating):
-        finite = np.isfinite(arr)
-        integral = finite & (arr == np.round(arr))
-        if not integral.all():
-            pos = tuple(int(i) for i in np.argwhere(~integral)[0])
-            raise InvalidInputError(
-                f"{what} must hold integers, got {arr[pos]!r} at {what}{list(pos)}"
-            )
-        if (np.abs(arr) > 2.0**62).any():
-            raise InvalidInputError(f"{what} holds a value too large for a 64-bit integer")
-        return arr.astype(np.int64)
-    if arr.dtype == np.uint64 and (arr > _INT64_MAX).any():
-        raise InvalidInputError(f"{what} holds a value too large for a 64-bit integer")
-    return arr.astype(np.int64)
-
-
-def _per_row_ints(value: Any, count: int, what: str) -> np.ndarray:
-    """Markers given as a scalar, (count,) or (count, 1): an int64 (count,) array."""
-    if np.ndim(value) == 0:
-        return np.full(count, _marker(value, what), dtype=np.int64)
-    arr = _int_values(value, what)
-    if arr.ndim == 2 and arr.shape[1] == 1:
-        arr = arr[:, 0]
-    if arr.size == 0 and count == 0:
-        return np.zeros(0, dtype=np.int64)
-    if arr.shape != (count,):
-        raise InvalidInputError(
-            f"{what} must have shape ({count},) or ({count}, 1), got {arr.shape}"
-        )
-    return arr
-
-
-def _attribute_table(value: Any, count: int, what: str) -> np.ndarray:
-    """Attributes given as None, (count,) (one attribute) or (count, na): float64 (count, na)."""
-    if value is None:
-        return np.zeros((count, 0), dtype=np.float64)
-    arr = _numeric(value, what)
-    if arr.ndim == 1 and arr.shape[0] == count and count > 0:
-        arr = arr.reshape(count, 1)
-    if arr.size == 0:
-        if arr.ndim == 2 and arr.shape[0] not in (0, count):
-            raise InvalidInputError(f"{what} must have {count} rows, got shape {arr.shape}")
-        width = arr.shape[1] if arr.ndim == 2 else 0
-        return np.zeros((count, width), dtype=np.float64)
-    if arr.ndim != 2 or arr.shape[0] != count:
-        raise InvalidInputError(f"{what} must have shape ({count}, na), got {arr.shape}")
-    arr = np.array(arr, dtype=np.float64)
-    bad = ~np.isfinite(arr).all(axis=1)
-    if bad.any():
-        row = int(np.flatnonzero(bad)[0])
-        raise InvalidInputError(f"{what}[{row}] = {arr[row].tolist()} is not finite")
-    return arr
-
-
-def _region_rows(regions: Any, what: str) -> list[tuple[float, float, float, float]]:
-    """Validated region rows from (r, 4) or (r, 3); max_area <= 0, NaN or +inf (or absent) -> -1."""
-    if regions is None:
-        return []
-    arr = _numeric(regions, what)
-    if arr.size == 0:
-        return []
-    if arr.ndim != 2 or arr.shape[1] not in (3, 4):
-        raise InvalidInputError(f"{what} must have shape (r, 4) or (r, 3), got {arr.shape}")
-    arr = np.array(arr, dtype=np.float64)
-    bad = ~np.isfinite(arr[:, :3]).all(axis=1)
-    if bad.any():
-        row = int(np.flatnonzero(bad)[0])
-        raise InvalidInputError(f"{what}[{row}] = {arr[row].tolist()} is not finite")
-    if arr.shape[1] == 3:
-        area = np.full(arr.shape[0], -1.0)
-    else:
-        area = arr[:, 3].copy()
-        area[~(np.isfinite(area) & (area > 0.0))] = -1.0
-    rows = arr[:, :3].tolist()
-    return [(x, y, attribute, a) for (x, y, attribute), a in zip(rows, area.tolist())]
+    """Issue a GeometryWarning attributed to the first caller outside delmesh."""
+    inputs.warn(message, GeometryWarning)
 
 
 def _readonly(arr: np.ndarray) -> np.ndarray:
@@ -454,11 +297,11 @@ class Geometry:
     """
 
     def __init__(self, tol: float = 1e-12, atol: float | None = None) -> None:
-        tol = _real(tol, "tol")
+        tol = inputs.real(tol, "tol")
         if tol < 0.0 or tol >= 1.0:
             raise InvalidInputError(f"tol must lie in [0, 1), got {tol!r}")
         if atol is not None:
-            atol = _real(atol, "atol")
+            atol = inputs.real(atol, "atol")
             if atol < 0.0:
                 raise InvalidInputError(f"atol must be >= 0, got {atol!r}")
         self._tol = tol
@@ -537,19 +380,17 @@ class Geometry:
         floats (the first point with attributes fixes na; points without get
         zeros). See the module docstring for the merging rule.
         """
-        xf = _real(x, "x")
-        yf = _real(y, "y")
-        mk = _marker(marker, "marker")
+        xy = inputs.coordinates([[x, y]], first=len(self._x))
+        mk = inputs.integer(marker, "marker")
         try:
             values = list(attributes)
         except TypeError:
             raise InvalidInputError(
                 f"attributes must be a sequence of numbers, got {attributes!r}"
             ) from None
-        attr = _attribute_table([values] if values else None, 1, "attributes")
+        attr = inputs.attributes([values] if values else None, 1, "vertex_attributes", "vertex")
         self._check_attributes(attr.shape[1], "attributes")
-        return int(self._add(np.array([xf]), np.array([yf]), np.array([mk], dtype=np.int64),
-                             attr)[0])
+        return int(self._add(xy[:, 0], xy[:, 1], np.array([mk], dtype=np.int64), attr)[0])
 
     def add_points(self, xy: Any, markers: Any = None, attributes: Any = None) -> np.ndarray:
         """Add the points xy (m, 2); return their indices, (m,) int64.
@@ -558,10 +399,10 @@ class Geometry:
         (m,) or (m, na) floats. One tolerance for the whole call (see the
         module docstring); later points may merge into earlier ones.
         """
-        pts = _float_table(xy, "points", 2)
+        pts = inputs.coordinates(xy)
         m = pts.shape[0]
-        marks = _per_row_ints(0 if markers is None else markers, m, "markers")
-        attrs = _attribute_table(attributes, m, "attributes")
+        marks = inputs.markers(markers, m, "vertex_markers", "vertex")
+        attrs = inputs.attributes(attributes, m, "vertex_attributes", "vertex")
         self._check_attributes(attrs.shape[1], "attributes")
         if m == 0:
             return np.zeros(0, dtype=np.int64)
@@ -694,7 +535,7 @@ class Geometry:
         return result
 
     def _point_index(self, value: Any, what: str) -> int:
-        i = _index(value, what)
+        i = inputs.integer(value, what)
         n = len(self._x)
         if not (0 <= i < n):
             raise InvalidInputError(f"{what} {i} is out of range: the geometry has {n} point(s)")
@@ -703,7 +544,7 @@ class Geometry:
     def set_point_marker(self, i: int, marker: int) -> "Geometry":
         """Set the boundary marker (int) of point i; returns self (chainable)."""
         i = self._point_index(i, "point index")
-        self._mark[i] = _marker(marker, "marker")
+        self._mark[i] = inputs.integer(marker, "marker")
         self._changed()
         return self
 
@@ -718,7 +559,7 @@ class Geometry:
             ) from None
         if not values:
             raise InvalidInputError("attributes must not be empty")
-        attr = _attribute_table([values], 1, "attributes")
+        attr = inputs.attributes([values], 1, "vertex_attributes", "vertex")
         if attr.shape[1] == 0:
             raise InvalidInputError("attributes must not be empty")
         self._check_attributes(attr.shape[1], "attributes")
@@ -739,18 +580,11 @@ class Geometry:
         :class:`GeometryWarning`); -1 for a zero-length segment (i == j),
         which is not added (with a warning).
         """
-        n = len(self._x)
-        ii = _index(i, f"segment ({i!r}, {j!r}): endpoint")
-        jj = _index(j, f"segment ({i!r}, {j!r}): endpoint")
-        for end in (ii, jj):
-            if not (0 <= end < n):
-                raise InvalidInputError(
-                    f"segment ({ii}, {jj}): endpoint {end} is out of range: the geometry "
-                    f"has {n} point(s) (valid indices 0..{n - 1})"
-                )
-        mark = _marker(region, "segment region")
-        return int(self._add_segments(np.array([[ii, jj]], dtype=np.int64),
-                                      np.array([mark], dtype=np.int64), "segment")[0])
+        ii = inputs.integer(i, f"segment ({i!r}, {j!r}): endpoint")
+        jj = inputs.integer(j, f"segment ({i!r}, {j!r}): endpoint")
+        seg = inputs.index_rows([[ii, jj]], "segments", 2, len(self._x), "segment")
+        mark = inputs.integer(region, "segment region")
+        return int(self._add_segments(seg, np.array([mark], dtype=np.int64), "segment")[0])
 
     def add_segments(self, pairs: Any, regions: Any = 1) -> np.ndarray:
         """Add the segments pairs (k, 2) of point indices; return their indices, (k,) int64.
@@ -759,26 +593,9 @@ class Geometry:
         and zero-length segments are handled as in :meth:`add_segment` (one
         warning per kind and call).
         """
-        seg = _int_values(pairs, "segments")
-        if seg.size == 0:
-            seg = seg.reshape(0, 2)
-        if seg.ndim != 2 or seg.shape[1] != 2:
-            raise InvalidInputError(f"segments must have shape (k, 2), got {seg.shape}")
-        marks = _per_row_ints(regions, seg.shape[0], "segment regions")
-        self._check_segment_range(seg, "segments")
+        seg = inputs.index_rows(pairs, "segments", 2, len(self._x), "segment")
+        marks = inputs.markers(regions, seg.shape[0], "segment_markers", "segment")
         return self._add_segments(seg, marks, "segments")
-
-    def _check_segment_range(self, seg: np.ndarray, what: str) -> None:
-        n = len(self._x)
-        bad = ((seg < 0) | (seg >= n)).any(axis=1)
-        if bad.any():
-            row = int(np.flatnonzero(bad)[0])
-            a, b = seg[row].tolist()
-            end = a if not (0 <= a < n) else b
-            raise InvalidInputError(
-                f"{what}[{row}] = ({a}, {b}): endpoint {end} is out of range: the geometry "
-                f"has {n} point(s) (valid indices 0..{n - 1})"
-            )
 
     def _add_segments(self, seg: np.ndarray, marks: np.ndarray, what: str) -> np.ndarray:
         k = seg.shape[0]
@@ -857,12 +674,12 @@ class Geometry:
 
     def set_segment_marker(self, s: int, region: int) -> "Geometry":
         """Set the boundary marker (int) of segment s; returns self (chainable)."""
-        s = _index(s, "segment index")
+        s = inputs.integer(s, "segment index")
         if not (0 <= s < len(self._si)):
             raise InvalidInputError(
                 f"segment index {s} is out of range: the geometry has {len(self._si)} segment(s)"
             )
-        self._smark[s] = _marker(region, "segment region")
+        self._smark[s] = inputs.integer(region, "segment region")
         self._changed()
         return self
 
@@ -877,12 +694,12 @@ class Geometry:
         indices, one per input point (merged points share an index;
         consecutive points that merge give no segment).
         """
-        pts = _float_table(points_xy, "points_xy", 2, allow_empty_list=False)
+        pts = inputs.coordinates(points_xy)
         need = 3 if closed else 2
         if pts.shape[0] < need:
             kind = "a closed polyline (polygon)" if closed else "a polyline"
             raise InvalidInputError(f"{kind} needs at least {need} points, got {pts.shape[0]}")
-        mark = _marker(region, "region")
+        mark = inputs.integer(region, "region")
         idx = self.add_points(pts)
         self._chain(idx, np.full(idx.shape[0], mark, dtype=np.int64), closed)
         return idx.tolist()
@@ -919,11 +736,11 @@ class Geometry:
         north-east, north-west]; the corners are sorted, so (x0, y0) need not
         be the south-west corner. Sides of zero length are an error.
         """
-        xa, xb = sorted((_real(x0, "x0"), _real(x1, "x1")))
-        ya, yb = sorted((_real(y0, "y0"), _real(y1, "y1")))
+        xa, xb = sorted((inputs.real(x0, "x0"), inputs.real(x1, "x1")))
+        ya, yb = sorted((inputs.real(y0, "y0"), inputs.real(y1, "y1")))
         if xa == xb or ya == yb:
             raise InvalidInputError(f"the rectangle ({x0}, {y0}) - ({x1}, {y1}) has zero area")
-        marks = _per_row_ints(regions, 4, "regions")
+        marks = inputs.markers(regions, 4, "regions", "side")
         idx = self.add_points(np.array([[xa, ya], [xb, ya], [xb, yb], [xa, yb]]))
         self._chain(idx, marks, closed=True)
         return idx.tolist()
@@ -935,11 +752,11 @@ class Geometry:
         cy)), each within rounding of the circle; region: boundary marker of the
         n segments. Returns the n point indices.
         """
-        cxf, cyf = _real(cx, "cx"), _real(cy, "cy")
-        rf = _real(r, "r")
+        cxf, cyf = inputs.real(cx, "cx"), inputs.real(cy, "cy")
+        rf = inputs.real(r, "r")
         if rf <= 0.0:
             raise InvalidInputError(f"the radius must be positive, got {rf!r}")
-        nn = _index(n, "n")
+        nn = inputs.integer(n, "n")
         if nn < 3:
             raise InvalidInputError(f"a circle needs n >= 3 points, got {nn}")
         unit = np.array(_circle_unit_points(nn))
@@ -952,38 +769,23 @@ class Geometry:
 
     def add_hole(self, x: float, y: float) -> int:
         """Add a hole point (x, y); returns its hole index."""
-        self._holes.append((_real(x, "hole x"), _real(y, "hole y")))
+        row = inputs.holes([[x, y]], first=len(self._holes))
+        self._holes.append(tuple(row[0].tolist()))
         self._changed()
         return len(self._holes) - 1
 
     def add_region(self, x: float, y: float, region: float, max_area: float | None = None) -> int:
-        """Add a region point (x, y) with region number ``region`` and optional ``max_area`` > 0.
+        """Add a region point (x, y) with region number ``region`` and optional ``max_area``.
 
-        The region number is stored as a float (Triangle's regional
-        attribute; integers are recommended). Returns the region index.
+        The region number is stored as a float (Triangle's regional attribute;
+        integers are recommended). ``max_area`` None, or a value <= 0, means no area
+        bound (stored as -1), as in a region row of a dict or a ``.poly`` file (the
+        same rules: see :func:`delmesh.inputs.regions`). Returns the region index.
         """
-        xf, yf = _real(x, "region x"), _real(y, "region y")
-        rf = _real(region, "region number")
-        if max_area is None:
-            area = -1.0
-        else:
-            area = _real(max_area, "max_area")
-            if area <= 0.0:
-                raise InvalidInputError(
-                    f"max_area must be positive (or None for no constraint), got {area!r}"
-                )
-        self._regions.append((xf, yf, rf, area))
+        row = inputs.regions([[x, y, region, -1.0 if max_area is None else max_area]], first=len(self._regions))
+        self._regions.append(tuple(row[0].tolist()))
         self._changed()
         return len(self._regions) - 1
-
-    def _add_holes_array(self, holes: Any, what: str) -> None:
-        arr = _float_table(holes, what, 2)
-        self._holes.extend((float(x), float(y)) for x, y in arr.tolist())
-        self._changed()
-
-    def _add_regions_array(self, regions: Any, what: str) -> None:
-        self._regions.extend(_region_rows(regions, what))
-        self._changed()
 
     # ------------------------------------------------------------------
     # Exported arrays
@@ -1118,8 +920,7 @@ class Geometry:
         built = self._build()
 
         def int32(arr: np.ndarray, what: str) -> np.ndarray:
-            if arr.size and (arr.min() < _INT32_MIN or arr.max() > _INT32_MAX):
-                raise InvalidInputError(f"{what} do not fit in int32, as triangle needs")
+            inputs.fits_int32(arr, what)
             return arr.astype(np.int32)
 
         out: dict[str, np.ndarray] = {"vertices": built.points.copy()}
@@ -1142,8 +943,17 @@ class Geometry:
     # Constructors
     # ------------------------------------------------------------------
 
-    def _warn_input_merges(self, idx: np.ndarray, source: str) -> None:
-        moved = np.flatnonzero(idx != np.arange(idx.shape[0]))
+    @classmethod
+    def _of_pslg(cls, data: inputs.PSLG, source: str, tol: float, atol: float | None) -> "Geometry":
+        """The geometry of a checked PSLG (from_dict, from_poly). Exact duplicate vertices
+        give the input layer's DuplicatePointsWarning; vertices merged within the
+        tolerance beyond those, a GeometryWarning listing them."""
+        g = cls(tol=tol, atol=atol)
+        idx = g.add_points(data.points, data.point_markers, data.point_attributes)
+        duplicate_of = inputs.first_occurrences(data.points)
+        repeats = duplicate_of >= 0
+        inputs.warn_duplicates(data.points, int(repeats.sum()), duplicate_of)
+        moved = np.flatnonzero((idx != np.arange(idx.shape[0])) & ~repeats)
         if moved.size:
             shown = ", ".join(f"{int(j)} -> {int(idx[j])}" for j in moved[:5])
             _warn(
@@ -1151,6 +961,11 @@ class Geometry:
                 f"tolerance (input index -> geometry index: {shown}"
                 f"{', ...' if moved.size > 5 else ''})"
             )
+        g.add_segments(idx[data.segments], data.segment_markers)
+        g._holes.extend(map(tuple, data.holes.tolist()))
+        g._regions.extend(map(tuple, data.regions.tolist()))
+        g._changed()
+        return g
 
     @classmethod
     def from_poly(cls, path: PathLike, *, tol: float = 1e-12,
@@ -1159,89 +974,25 @@ class Geometry:
 
         Keeps point markers and attributes, segment markers (missing marker
         columns become 0), holes and regions (an area bound <= 0 becomes -1,
-        "none"). Vertex indices are the file's, made zero-based, unless
-        vertices merge (then a GeometryWarning lists them).
+        "none"), by the rules of :mod:`delmesh.inputs`. Vertex indices are the
+        file's, made zero-based, unless vertices merge (then a warning lists them).
         """
-        from delmesh.io.triangle_files import read_poly
-
-        data = read_poly(path)
-        g = cls(tol=tol, atol=atol)
-        n = data.points.shape[0]
-        markers = np.zeros(n, np.int64) if data.point_markers is None else data.point_markers
-        idx = g.add_points(data.points, markers, data.point_attributes)
-        g._warn_input_merges(idx, os.fspath(path))
-        seg = np.asarray(data.segments, dtype=np.int64).reshape(-1, 2)
-        smarks = (np.zeros(seg.shape[0], np.int64) if data.segment_markers is None
-                  else data.segment_markers)
-        g.add_segments(idx[seg] if seg.size else seg, smarks)
-        g._add_holes_array(data.holes, "holes")
-        g._add_regions_array(data.regions, "regions")
-        return g
-
-    _DICT_KEYS = ("vertices", "vertex_markers", "vertex_attributes", "segments",
-                  "segment_markers", "holes", "regions")
-    # Keys of PyPI triangle's vocabulary that a PSLG does not hold: ignored.
-    _IGNORED_KEYS = ("triangles", "triangle_attributes", "triangle_max_area", "neighbors",
-                     "edges", "edge_markers")
+        return cls._of_pslg(inputs.read(read_poly(path)), os.fspath(path), tol, atol)
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], *, tol: float = 1e-12,
                   atol: float | None = None) -> "Geometry":
         """Build from a PyPI-``triangle`` style dict (the keys of :meth:`to_dict`).
 
+        The dict is read as ``delmesh.triangulate`` reads it (:mod:`delmesh.inputs`):
         ``vertices`` (n, 2) is required; markers may be (n,) or (n, 1), any
         integer dtype (integral floats too), lists are fine; ``regions`` may
         be (r, 4) or (r, 3) (no area); an area <= 0 means none. Output-only
         keys of triangle (triangles, neighbors, edges, ...) are ignored; any
         other key is an error.
         """
-        if not isinstance(d, Mapping):
-            raise InvalidInputError(f"from_dict needs a mapping, got {type(d).__name__}")
-        unknown = [k for k in d if k not in cls._DICT_KEYS and k not in cls._IGNORED_KEYS]
-        if unknown:
-            raise InvalidInputError(
-                f"unknown key(s) {sorted(map(str, unknown))}; "
-                f"expected some of {list(cls._DICT_KEYS)}"
-            )
-        if "vertices" not in d:
-            raise InvalidInputError("the dict needs a 'vertices' entry, (n, 2) floats")
-        pts = _float_table(d["vertices"], "vertices", 2)
-        n = pts.shape[0]
-        markers = d.get("vertex_markers")
-        marks = (np.zeros(n, np.int64) if markers is None
-                 else _per_row_ints(markers, n, "vertex_markers"))
-        attrs = _attribute_table(d.get("vertex_attributes"), n, "vertex_attributes")
-        seg_in = d.get("segments")
-        seg = np.zeros((0, 2), np.int64) if seg_in is None else _int_values(seg_in, "segments")
-        if seg.size == 0:
-            seg = seg.reshape(0, 2)
-        if seg.ndim != 2 or seg.shape[1] != 2:
-            raise InvalidInputError(f"segments must have shape (k, 2), got {seg.shape}")
-        bad = ((seg < 0) | (seg >= n)).any(axis=1)
-        if bad.any():
-            row = int(np.flatnonzero(bad)[0])
-            a, b = seg[row].tolist()
-            end = a if not (0 <= a < n) else b
-            raise InvalidInputError(
-                f"segments[{row}] = ({a}, {b}): endpoint {end} is out of range for {n} "
-                f"vertices (valid indices 0..{n - 1})"
-            )
-        smark_in = d.get("segment_markers")
-        if smark_in is not None and seg_in is None:
-            raise InvalidInputError("segment_markers given without segments")
-        smarks = (np.zeros(seg.shape[0], np.int64) if smark_in is None
-                  else _per_row_ints(smark_in, seg.shape[0], "segment_markers"))
-        holes_in = d.get("holes")
-        holes = _float_table([] if holes_in is None else holes_in, "holes", 2)
-        regions = _region_rows(d.get("regions"), "regions")
-        g = cls(tol=tol, atol=atol)
-        idx = g.add_points(pts, marks, attrs) if n else np.zeros(0, np.int64)
-        g._warn_input_merges(idx, "from_dict")
-        g.add_segments(idx[seg] if seg.size else seg, smarks)
-        g._add_holes_array(holes, "holes")
-        g._regions.extend(regions)
-        g._changed()
-        return g
+        inputs.check_dict(d)
+        return cls._of_pslg(inputs.read(d), "from_dict", tol, atol)
 
     @classmethod
     def from_shapely(cls, geom: Any, region: int = 1, hole_region: int | None = None, *,
@@ -1281,8 +1032,8 @@ class Geometry:
             _warn(
                 f"from_shapely: the geometry is not valid ({explain_validity(geom)})"
             )
-        outer = _marker(region, "region")
-        inner = outer if hole_region is None else _marker(hole_region, "hole_region")
+        outer = inputs.integer(region, "region")
+        inner = outer if hole_region is None else inputs.integer(hole_region, "hole_region")
 
         def ring_xy(ring: Any) -> np.ndarray:
             xy = np.asarray(ring.coords, dtype=np.float64)
@@ -1297,9 +1048,9 @@ class Geometry:
         for k, part in enumerate(parts, start=1):
             if part.is_empty:
                 continue
-            rings.append((_float_table(ring_xy(part.exterior), "exterior coordinates", 2), outer))
+            rings.append((inputs.coordinates(ring_xy(part.exterior), "exterior coordinates"), outer))
             for interior in part.interiors:
-                rings.append((_float_table(ring_xy(interior), "interior coordinates", 2), inner))
+                rings.append((inputs.coordinates(ring_xy(interior), "interior coordinates"), inner))
                 uncovered = Polygon(interior).difference(geom)
                 if not uncovered.is_empty and uncovered.area > 0.0:
                     p = uncovered.representative_point()
