@@ -32,6 +32,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from . import inputs
 from .errors import InvalidInputError
 from .grid import Grid
 from .kernels import checks as _checks
@@ -106,19 +107,7 @@ def _edge_in_set(grid: Grid, pairs: np.ndarray) -> np.ndarray:
 def _validate_segments(grid: Grid, segments) -> np.ndarray:
     if segments is None:
         return np.asarray(grid.bfaces, dtype=np.int64).reshape(-1, 2)
-    seg = np.asarray(segments)
-    if seg.size == 0:
-        return np.zeros((0, 2), dtype=np.int64)
-    if seg.ndim != 2 or seg.shape[1] != 2:
-        raise InvalidInputError(f"segments: expected shape (k, 2), got {seg.shape}")
-    if not np.issubdtype(seg.dtype, np.integer):
-        if not (np.issubdtype(seg.dtype, np.floating) and np.isfinite(seg).all()
-                and (seg == np.round(seg)).all()):
-            raise InvalidInputError("segments: expected integer vertex numbers")
-    seg = seg.astype(np.int64)
-    if seg.min() < 0 or seg.max() >= grid.n_points:
-        raise InvalidInputError(f"segments: vertex number out of range 0..{grid.n_points - 1}")
-    return seg
+    return inputs.index_rows(segments, "segments", 2, grid.n_points, "segment")
 
 
 def _orientations(grid: Grid) -> np.ndarray:

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 
+from . import inputs
 from .errors import InvalidInputError
 from .kernels import topology as _topology
 
@@ -23,10 +24,11 @@ if TYPE_CHECKING:  # optional packages, only named in type hints
     from .second_order import SecondOrderMesh
 
 
-def _frozen(array, dtype, shape_tail, name):
-    arr = np.array(array, dtype=dtype, copy=True)
-    if arr.ndim != 1 + len(shape_tail) or tuple(arr.shape[1:]) != tuple(shape_tail):
-        raise InvalidInputError(f"Grid.{name}: expected shape (n, {', '.join(map(str, shape_tail))}), got {arr.shape}")
+def _frozen(arr: np.ndarray, given) -> np.ndarray:
+    """A checked array as the Grid's own, read-only: a copy if it may be the caller's
+    ``given`` (the rules hand back a caller's array that has the right type as it is)."""
+    if isinstance(given, np.ndarray) and np.may_share_memory(arr, given):
+        arr = arr.copy()
     arr.setflags(write=False)
     return arr
 
@@ -62,49 +64,31 @@ class Grid:
     second_order: SecondOrderMesh | None = field(default=None, repr=False)
 
     def __post_init__(self):
+        # (every array checked by the input layer's rules, delmesh.inputs)
         set_ = object.__setattr__
-        points = _frozen(self.points, np.float64, (2,), "points")
-        if not np.isfinite(points).all():
-            raise InvalidInputError("Grid.points: non-finite coordinates")
-        cells = _frozen(self.cells, np.int64, (3,), "cells") if len(self.cells) else np.zeros((0, 3), np.int64)
-        n, m = len(points), len(cells)
-        if m and (cells.min() < 0 or cells.max() >= n):
-            raise InvalidInputError(f"Grid.cells: vertex index out of range 0..{n - 1}")
-        bfaces = np.zeros((0, 2), np.int64) if self.bfaces is None or len(self.bfaces) == 0 else _frozen(self.bfaces, np.int64, (2,), "bfaces")
-        if len(bfaces) and (bfaces.min() < 0 or bfaces.max() >= n):
-            raise InvalidInputError(f"Grid.bfaces: vertex index out of range 0..{n - 1}")
+        points = _frozen(inputs.coordinates(self.points, "Grid.points", "point"), self.points)
+        n = len(points)
+        cells = _frozen(inputs.index_rows(self.cells, "Grid.cells", 3, n, "cell"), self.cells)
+        m = len(cells)
+        bfaces = _frozen(inputs.index_rows(self.bfaces, "Grid.bfaces", 2, n, "bface"), self.bfaces)
         k = len(bfaces)
 
-        def column(value, length, default, dtype, name):
+        def column(value, length, default, name, noun):
             if value is None:
-                arr = np.full(length, default, dtype=dtype)
-            else:
-                arr = np.array(value, dtype=dtype, copy=True).reshape(-1)
-                if len(arr) != length:
-                    raise InvalidInputError(f"Grid.{name}: expected {length} entries, got {len(arr)}")
-            arr.setflags(write=False)
-            return arr
+                return _frozen(np.full(length, default, dtype=np.int64), None)
+            return _frozen(inputs.markers(value, length, f"Grid.{name}", noun), value)
 
-        def table(value, length, name):
-            if value is None:
-                arr = np.zeros((length, 0), dtype=np.float64)
-            else:
-                arr = np.array(value, dtype=np.float64, copy=True)
-                if arr.ndim == 1:
-                    arr = arr.reshape(length, -1) if length else arr.reshape(0, 0)
-                if arr.ndim != 2 or arr.shape[0] != length:
-                    raise InvalidInputError(f"Grid.{name}: expected {length} rows, got shape {arr.shape}")
-            arr.setflags(write=False)
-            return arr
+        def table(value, length, name, noun):
+            return _frozen(inputs.attributes(value, length, f"Grid.{name}", noun), value)
 
         set_(self, "points", points)
         set_(self, "cells", cells)
         set_(self, "bfaces", bfaces)
-        set_(self, "cell_regions", column(self.cell_regions, m, 1, np.int64, "cell_regions"))
-        set_(self, "bface_regions", column(self.bface_regions, k, 1, np.int64, "bface_regions"))
-        set_(self, "point_markers", column(self.point_markers, n, 0, np.int64, "point_markers"))
-        set_(self, "point_attributes", table(self.point_attributes, n, "point_attributes"))
-        set_(self, "cell_attributes", table(self.cell_attributes, m, "cell_attributes"))
+        set_(self, "cell_regions", column(self.cell_regions, m, 1, "cell_regions", "cell"))
+        set_(self, "bface_regions", column(self.bface_regions, k, 1, "bface_regions", "bface"))
+        set_(self, "point_markers", column(self.point_markers, n, 0, "point_markers", "point"))
+        set_(self, "point_attributes", table(self.point_attributes, n, "point_attributes", "point"))
+        set_(self, "cell_attributes", table(self.cell_attributes, m, "cell_attributes", "cell"))
         if self.second_order is not None:
             set_(self, "second_order", _checked_second_order(self.second_order, points, cells))
 
@@ -357,24 +341,17 @@ def _checked_second_order(value, points: np.ndarray, cells: np.ndarray):
     except (TypeError, ValueError):
         raise InvalidInputError("Grid.second_order: expected a SecondOrderMesh "
                                 "(points, cells, point_markers, point_attributes)") from None
-    p2 = _frozen(p2, np.float64, (2,), "second_order.points")
-    c6 = _frozen(c6, np.int64, (6,), "second_order.cells") if len(c6) else np.zeros((0, 6), np.int64)
+    given = (p2, c6, markers, attrs)
+    p2 = inputs.coordinates(p2, "Grid.second_order.points", "node")
     n, n2 = len(points), len(p2)
+    c6 = inputs.index_rows(c6, "Grid.second_order.cells", 6, n2, "cell", "node")
     if n2 < n or not np.array_equal(p2[:n], points):
         raise InvalidInputError("Grid.second_order.points must start with the Grid's points")
     if len(c6) != len(cells) or not np.array_equal(c6[:, :3], cells):
         raise InvalidInputError("Grid.second_order.cells must start with the Grid's cells (columns 0-2)")
-    if len(c6) and (c6.min() < 0 or c6.max() >= n2):
-        raise InvalidInputError(f"Grid.second_order.cells: node index out of range 0..{n2 - 1}")
-    markers = np.array(markers, dtype=np.int64, copy=True).reshape(-1)
-    if len(markers) != n2:
-        raise InvalidInputError(f"Grid.second_order.point_markers: expected {n2} entries, got {len(markers)}")
-    attrs = np.array(attrs, dtype=np.float64, copy=True)
-    if attrs.ndim != 2 or attrs.shape[0] != n2:
-        raise InvalidInputError(f"Grid.second_order.point_attributes: expected {n2} rows, got shape {attrs.shape}")
-    markers.setflags(write=False)
-    attrs.setflags(write=False)
-    return SecondOrderMesh(p2, c6, markers, attrs)
+    markers = inputs.markers(markers, n2, "Grid.second_order.point_markers", "node")
+    attrs = inputs.attributes(attrs, n2, "Grid.second_order.point_attributes", "node")
+    return SecondOrderMesh(*(_frozen(arr, value) for arr, value in zip((p2, c6, markers, attrs), given)))
 
 
 def edge_table(cells: np.ndarray, neighbors: np.ndarray, bfaces: np.ndarray, bface_regions: np.ndarray,

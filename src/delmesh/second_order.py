@@ -14,6 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import inputs
 from .errors import InvalidInputError
 
 __all__ = ["SecondOrderMesh", "to_second_order"]
@@ -47,33 +48,6 @@ _OPPOSITE = np.array([2, 0, 1])
 _COLUMN = np.array([1, 2, 0])
 
 
-def _int_table(value, name: str, width: int) -> np.ndarray:
-    arr = np.asarray(value)
-    if arr.size == 0:
-        return np.zeros((0, width), np.int64)
-    if arr.ndim != 2 or arr.shape[1] != width:
-        raise InvalidInputError(f"{name}: expected shape (k, {width}), got {arr.shape}")
-    if not np.issubdtype(arr.dtype, np.integer):
-        if not (np.issubdtype(arr.dtype, np.floating) and np.isfinite(arr).all() and (arr == np.round(arr)).all()):
-            raise InvalidInputError(f"{name}: expected integer indices, got dtype {arr.dtype}")
-    return np.ascontiguousarray(arr, dtype=np.int64)
-
-
-def _column(value, length: int, name: str, dtype, default) -> np.ndarray:
-    if value is None:
-        return np.full(length, default, dtype=dtype)
-    arr = np.asarray(value)
-    if arr.ndim == 2 and arr.shape[1] == 1:
-        arr = arr[:, 0]
-    if arr.ndim != 1 or len(arr) != length:
-        raise InvalidInputError(f"{name}: expected {length} entries, got shape {arr.shape}")
-    if not np.issubdtype(arr.dtype, np.number) or np.iscomplexobj(arr):
-        raise InvalidInputError(f"{name}: expected numbers, got dtype {arr.dtype}")
-    if np.issubdtype(arr.dtype, np.floating) and not (np.isfinite(arr).all() and (arr == np.round(arr)).all()):
-        raise InvalidInputError(f"{name}: expected integers")
-    return arr.astype(dtype)
-
-
 def to_second_order(points, cells, neighbors=None, bfaces=None, bface_regions=None,
                     point_markers=None, point_attributes=None):
     """Six-node triangles from three-node ones; returns ``(points2, cells6, markers2, attributes2)``.
@@ -100,35 +74,16 @@ def to_second_order(points, cells, neighbors=None, bfaces=None, bface_regions=No
     A bface that is no edge of a cell is ignored; of two bfaces on one edge the first
     one's region counts.
     """
-    try:
-        pts = np.asarray(points, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"points: cannot be read as an array of numbers ({exc})") from None
-    if pts.size == 0:
-        pts = pts.reshape(0, 2)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise InvalidInputError(f"points: expected shape (n, 2), got {pts.shape}")
-    if not np.isfinite(pts).all():
-        raise InvalidInputError("points: non-finite coordinates")
+    # (the input layer's rules, delmesh.inputs)
+    pts = inputs.coordinates(points, "points", "point")
     n = len(pts)
-    tri = _int_table(cells, "cells", 3)
+    tri = inputs.index_rows(cells, "cells", 3, n, "cell")
     m = len(tri)
-    if m and (tri.min() < 0 or tri.max() >= n):
-        raise InvalidInputError(f"cells: vertex index out of range 0..{n - 1}")
-    markers = _column(point_markers, n, "point_markers", np.int64, 0)
-    if point_attributes is None:
-        attrs = np.zeros((n, 0))
-    else:
-        attrs = np.asarray(point_attributes, dtype=np.float64)
-        if attrs.ndim == 1 and len(attrs) == n:
-            attrs = attrs.reshape(n, 1)
-        if attrs.ndim != 2 or attrs.shape[0] != n:
-            raise InvalidInputError(f"point_attributes: expected {n} rows, got shape {attrs.shape}")
-    faces = _int_table(bfaces if bfaces is not None else np.zeros((0, 2), np.int64), "bfaces", 2)
+    markers = inputs.markers(point_markers, n, "point_markers", "point")
+    attrs = inputs.attributes(point_attributes, n, "point_attributes", "point")
+    faces = inputs.index_rows(bfaces, "bfaces", 2, n, "bface")
     k = len(faces)
-    if k and (faces.min() < 0 or faces.max() >= n):
-        raise InvalidInputError(f"bfaces: vertex index out of range 0..{n - 1}")
-    regions = _column(bface_regions, k, "bface_regions", np.int64, 1)
+    regions = inputs.markers(1 if bface_regions is None else bface_regions, k, "bface_regions", "bface")
 
     # half-edge h = 3 c + i runs from start[c, i] to end[c, i]: the edge opposite corner _OPPOSITE[i]
     start = tri[:, (_OPPOSITE + 1) % 3]
@@ -178,11 +133,9 @@ def to_second_order(points, cells, neighbors=None, bfaces=None, bface_regions=No
 def _edges_from_neighbors(tri, neighbors, lo, hi):
     """Edge numbering from the neighbour table (checked against the cells)."""
     m = len(tri)
-    nb = _int_table(neighbors, "neighbors", 3)
+    nb = inputs.index_rows(neighbors, "neighbors", 3, m, "cell", "cell", low=-1)
     if len(nb) != m:
         raise InvalidInputError(f"neighbors: expected {m} rows, got {len(nb)}")
-    if m and (nb.min() < -1 or nb.max() >= m):
-        raise InvalidInputError(f"neighbors: cell index out of range -1..{m - 1}")
     cell = np.repeat(np.arange(m, dtype=np.int64), 3)
     across = nb[:, _OPPOSITE].ravel()  # the cell across each half-edge
     if (across == cell).any():
