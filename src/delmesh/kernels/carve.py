@@ -10,6 +10,7 @@ import numpy as np
 
 from ._config import helper, kernel
 from .delaunay import IN_GHOST, IN_TRIANGLE, ON_EDGE, ON_VERTEX, WALK_FAILED, locate, locate_exhaustive
+from .predicates import orient2d
 from .trimesh import DEAD, is_ghost, next_edge, triangle_of
 
 ALIVE = 1
@@ -206,6 +207,21 @@ def _wedge_sides(points, other, v, j, lo, hi):
 
 
 WEDGE_SLACK = 1e-9  # corner_angles' pre-test errs towards "narrow" by this much in cosine
+# Directions from a vertex whose pseudo-angles differ by less than this are ordered by
+# exact orientation (see _turns_after): a pseudo-angle is rounded to ~1e-16, and two
+# segments from a vertex at an angle about that small (their far ends a unit in the
+# last place apart) got equal keys and an arbitrary order.
+KEY_TIE = 1e-12
+
+
+@helper
+def _turns_after(points, v, ka, a, kb, b):
+    """True if the direction from vertex v to vertex a comes after the one to b in the
+    counterclockwise order of pseudo-angles (ka, kb their keys): by the keys where
+    they differ clearly, else by the exact orientation of (v, b, a)."""
+    if abs(ka - kb) > KEY_TIE:
+        return ka > kb
+    return orient2d(points[v, 0], points[v, 1], points[b, 0], points[b, 1], points[a, 0], points[a, 1]) > 0.0
 
 
 @kernel
@@ -258,7 +274,7 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
             a = key[i]
             b = other[i]
             j = i - 1
-            while j >= lo and key[j] > a:
+            while j >= lo and _turns_after(points, v, key[j], other[j], a, b):
                 key[j + 1] = key[j]
                 other[j + 1] = other[j]
                 j -= 1
@@ -287,17 +303,15 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
                 continue
             lo = degree[x]
             hi = degree[x + 1]
-            ux, uy = _unit_towards(points, x, tri_vertex[3 * t + (k + 1) % 3])
-            wx, wy = _unit_towards(points, x, tri_vertex[3 * t + (k + 2) % 3])
-            # the corner's bisector lies strictly inside the wedge holding the corner
-            bx = ux + wx
-            by = uy + wy
-            if bx == 0.0 and by == 0.0:
-                continue
-            theta = _pseudo_angle(bx, by)
+            # The corner runs counterclockwise from the direction of its first edge, x -> a,
+            # which no segment direction follows inside the corner: its wedge is the one
+            # of the last direction not after a's (a's own, if x -> a is a segment). (Found
+            # by the corner's bisector, a wedge narrower than rounding had none.)
+            a = tri_vertex[3 * t + (k + 1) % 3]
+            theta = _pseudo_angle(points[a, 0] - points[x, 0], points[a, 1] - points[x, 1])
             j = hi - 1  # before the first direction: the wrap-around wedge
             for i in range(lo, hi):
-                if key[i] <= theta:
+                if other[i] == a or not _turns_after(points, x, key[i], other[i], theta, a):
                     j = i
                 else:
                     break
@@ -311,9 +325,12 @@ def corner_angles(points, segs, n, tri_vertex, n_tri, state, relevant):
             if not (narrow[j] and in_domain[j]):
                 continue
             ux, uy, wx, wy = _wedge_sides(points, other, v, j, lo, hi)
-            width = math.atan2(ux * wy - uy * wx, ux * wx + uy * wy)
+            dot = ux * wx + uy * wy
+            width = math.atan2(ux * wy - uy * wx, dot)
             if width < 0.0:
-                width += 2.0 * math.pi  # (a wedge of nearly half a turn, by rounding)
+                # by rounding: a wedge of nearly half a turn, or (its sides in exact
+                # counterclockwise order, see _turns_after) one narrower than rounding
+                width = 0.0 if dot > 0.0 else width + 2.0 * math.pi
             if width < relevant:
                 out[v] = min(out[v], width)
     return out
