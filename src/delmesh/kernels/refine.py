@@ -1019,18 +1019,30 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                 f = twin[e]
                 live_e = state[triangle_of(e)] == LIVE
                 live_f = state[triangle_of(f)] == LIVE
+                # a live side's apex on a constrained edge within rounding of this one's line
+                # (see _across_rounding)
+                near_e = live_e and _across_rounding(points, tri_vertex, twin, edge_mark, vertex_edge,
+                                                     vertex_segment, n_input, e)
+                near_f = live_f and _across_rounding(points, tri_vertex, twin, edge_mark, vertex_edge,
+                                                     vertex_segment, n_input, f)
                 if retry_bad < 0:
-                    # re-check: still encroached?
-                    still = (live_e and _encroached_half(points, tri_vertex, twin, e, lens)) or (
-                        live_f and _encroached_half(points, tri_vertex, twin, f, lens))
-                    if not still:
+                    # re-check: still encroached (and by an apex that is not across rounding)?
+                    enc_e = live_e and _encroached_half(points, tri_vertex, twin, e, lens)
+                    enc_f = live_f and _encroached_half(points, tri_vertex, twin, f, lens)
+                    if not (enc_e or enc_f):
                         continue
+                    if not ((enc_e and not near_e) or (enc_f and not near_f)):
+                        _note_precision_limit(counters, tri_vertex[prev_edge(e if enc_e else f)])
+                        continue
+                elif near_e or near_f:
+                    _note_precision_limit(counters, tri_vertex[prev_edge(e if near_e else f)])
+                    continue
                 on_boundary = not (live_e and live_f)
                 if no_steiner == 2 or (no_steiner == 1 and on_boundary):
                     continue
                 seg_id = edge_mark[e]
                 px, py = _segment_split_point(points, split_u, split_v, corner_angle, n_input,
-                                              scales[SCALE_SHELL_UNIT])
+                                              scales[SCALE_SHELL_UNIT], seg_ends[seg_id, 0], seg_ends[seg_id, 1])
                 p = n_points
                 points[p, 0] = px
                 points[p, 1] = py
@@ -1131,6 +1143,48 @@ def _below_resolution(points, a, b, c):
 
 
 @helper
+def _across_rounding(points, tri_vertex, twin, edge_mark, vertex_edge, vertex_segment, n_input, e):
+    """True if the apex w of half-edge e's triangle lies on a constrained edge (a Steiner
+    point on a segment, or a vertex with a constrained edge) and within RESOLUTION times
+    the coordinates' magnitude of the line of e's edge, itself constrained.
+
+    Two segments that close together are a feature below double precision: which side
+    of the other each vertex lies on, and whether it encroaches, is a matter of rounding,
+    and every split of one puts a vertex within rounding of the other. Splitting them
+    for each other never ended: two segments from a common vertex whose far ends are a
+    unit in the last place apart (as -u rounds make of the edges of precision-limited
+    slivers, whose area bounds differ from their neighbours'), or two nearly parallel
+    ones 1e-13 apart along a hull edge, were split until the safety budget ran out. Such
+    a subsegment is left, as a triangle below RESOLUTION is. (A free vertex that close,
+    an input point next to a hull edge, still has the edge split towards it: each split
+    puts a vertex next to that point only, and the splits end at RESOLUTION.)"""
+    w = tri_vertex[prev_edge(e)]
+    if w < 0:
+        return False
+    u = tri_vertex[e]
+    v = tri_vertex[next_edge(e)]
+    ex = points[v, 0] - points[u, 0]
+    ey = points[v, 1] - points[u, 1]
+    cross = ex * (points[w, 1] - points[u, 1]) - ey * (points[w, 0] - points[u, 0])
+    magnitude = max(abs(points[u, 0]), abs(points[u, 1]), abs(points[v, 0]), abs(points[v, 1]),
+                    abs(points[w, 0]), abs(points[w, 1]))
+    limit = RESOLUTION * magnitude
+    if cross * cross >= limit * limit * (ex * ex + ey * ey):
+        return False
+    if w >= n_input:
+        return vertex_segment[w] > 0
+    start = vertex_edge[w]
+    h = start
+    for _ in range(tri_vertex.shape[0]):
+        if edge_mark[h] != 0:  # h leaves w
+            return True
+        h = twin[prev_edge(h)]
+        if h == start:
+            break
+    return False
+
+
+@helper
 def _note_precision_limit(counters, vertex):
     """Count a Steiner point refinement could not place because the feature it was to
     resolve is below double precision there (its goals then stay unmet next to
@@ -1141,18 +1195,35 @@ def _note_precision_limit(counters, vertex):
 
 
 @inlined_helper
-def _segment_split_point(points, u, v, corner_angle, n_input, unit):
-    """Midpoint of (u, v), or the concentric-shell point next to an input vertex: at a
-    distance from it of ``unit`` times a power of two (see SCALE_SHELL_UNIT).
+def _segment_split_point(points, u, v, corner_angle, n_input, unit, x, y):
+    """Where to split the subsegment (u, v) of the segment piece (x, y) (the constrained
+    edge before refinement it lies on): midpoint, or a point on the concentric shells
+    around an input corner, at a distance from it of ``unit`` times a dyadic rational
+    (see SCALE_SHELL_UNIT).
 
-    Shells are used next to every input corner below SHELL_CORNER, not only acute ones:
-    the subsegments that meet there then have lengths in power-of-two ratios. With midpoints, two
-    segments meeting at 100 degrees were halved independently into lengths in a ratio
-    of about 1.45, which leaves a corner triangle below 33 degrees whose circumcentre
-    encroaches on the longer piece, and every split repeats the ratio: the splits
-    cascaded into the corner down to rounding. Where both ends are input vertices, the
-    shells are those of an acute one (below ACUTE_CORNER; the more acute), else the
-    first split is the midpoint.
+    Next to an input vertex (u or v) at a corner below SHELL_CORNER: the power of two
+    nearest to half the length. Shells are used next to every input corner below
+    SHELL_CORNER, not only acute ones: the subsegments that meet there then have lengths
+    in power-of-two ratios. With midpoints, two segments meeting at 100 degrees were
+    halved independently into lengths in a ratio of about 1.45, which leaves a corner
+    triangle below 33 degrees whose circumcentre encroaches on the longer piece, and
+    every split repeats the ratio: the splits cascaded into the corner down to rounding.
+    Where both ends are input vertices, the shells are those of an acute one (below
+    ACUTE_CORNER; the more acute), else the first split is the midpoint.
+
+    Between two Steiner points (or a Steiner point and a wide corner) on a piece with an
+    acute end: the coarsest dyadic multiple of ``unit`` (distance from that end) in the
+    middle half of the subsegment, which is the midpoint where both ends are on the
+    dyadic shells already. Then every split on the segments that meet at an acute
+    corner is at a distance from it that both agree on, wherever it is: with midpoints,
+    a subsegment ending at the far end of a piece was halved at a distance from the
+    corner that depended on the piece's length, and two pieces of different lengths
+    kept vertices at mismatched distances all along them. Across a thin wedge each such
+    vertex encroached the other piece's subsegment at the same distance, whose split
+    made another mismatched vertex: the splits filled the wedge (two segments from a
+    common vertex at an angle of 1e-6 whose far ends differ by that much ran out of
+    the safety budget; so did the needles -u rounds make of precision-limited slivers,
+    whose edges become constraints).
     """
     ux = points[u, 0]
     uy = points[u, 1]
@@ -1162,26 +1233,64 @@ def _segment_split_point(points, u, v, corner_angle, n_input, unit):
     my = 0.5 * (uy + vy)
     apex = -1
     other = -1
+    dyadic = False
+    # the piece's acute end, if it has one (the more acute)
+    acute = -1
+    if x >= 0 and y >= 0 and x < n_input and y < n_input and min(corner_angle[x], corner_angle[y]) < ACUTE_CORNER:
+        acute = x if corner_angle[x] <= corner_angle[y] else y
     if u < n_input and v < n_input:
         if min(corner_angle[u], corner_angle[v]) < ACUTE_CORNER:
             apex, other = (u, v) if corner_angle[u] <= corner_angle[v] else (v, u)
-    elif u < n_input and corner_angle[u] < SHELL_CORNER:
+    elif u < n_input and corner_angle[u] < SHELL_CORNER and (acute < 0 or acute == u):
         apex = u
         other = v
-    elif v < n_input and corner_angle[v] < SHELL_CORNER:
+    elif v < n_input and corner_angle[v] < SHELL_CORNER and (acute < 0 or acute == v):
         apex = v
         other = u
+    elif acute >= 0:
+        apex, other = (x, y) if acute == x else (y, x)
+        dyadic = True
     if apex < 0:
         return mx, my
     ax = points[apex, 0]
     ay = points[apex, 1]
     length = math.sqrt((points[other, 0] - ax) ** 2 + (points[other, 1] - ay) ** 2)
-    # distance from the apex: unit times the power of two nearest to half the length / unit (see OFF_LATTICE)
-    d = unit * 2.0 ** math.floor(math.log2(0.5 * length / unit) + 0.5 + OFF_LATTICE)
-    if d <= 0.0 or d >= length:
+    if not length > 0.0:
         return mx, my
+    if dyadic:
+        # distances of u and v from the apex, in units; the piece's far end is ``other``
+        ru = math.sqrt((ux - ax) ** 2 + (uy - ay) ** 2) / unit
+        rv = math.sqrt((vx - ax) ** 2 + (vy - ay) ** 2) / unit
+        lo = min(ru, rv)
+        hi = max(ru, rv)
+        d = _coarsest_dyadic(lo + DYADIC_LOW * (hi - lo), hi - DYADIC_HIGH * (hi - lo)) * unit
+        if not (d > 0.0 and d < length):
+            return mx, my
+    else:
+        # distance from the apex: unit times the power of two nearest to half the length / unit (see OFF_LATTICE)
+        d = unit * 2.0 ** math.floor(math.log2(0.5 * length / unit) + 0.5 + OFF_LATTICE)
+        if d <= 0.0 or d >= length:
+            return mx, my
     s = d / length
     return ax + s * (points[other, 0] - ax), ay + s * (points[other, 1] - ay)
+
+
+@helper
+def _coarsest_dyadic(a, b):
+    """The dyadic rational (an integer times a power of two) in [a, b] (0 <= a < b)
+    with the largest power of two: unique (of two multiples of 2**k next to each other
+    one is a multiple of 2**(k + 1)); (a + b) / 2 if b <= a."""
+    if not b > a:
+        return 0.5 * (a + b)
+    # from a power of two surely above the largest one with a multiple in [a, b] (which
+    # is at least the largest below b - a) down to the first with one
+    step = 2.0 ** (math.floor(math.log2(b - a)) + 2)
+    for _ in range(8):
+        m = math.ceil(a / step) * step
+        if m <= b:
+            return m
+        step *= 0.5
+    return 0.5 * (a + b)
 
 
 @helper
@@ -1282,6 +1391,14 @@ CLASSES_PER_OCTAVE = 4
 # of a scaled copy's coordinates decided the ties, and scaling by 3 changed the mesh
 # (12% more triangles).
 OFF_LATTICE = 0.0713
+# The window of a subsegment in which _segment_split_point takes the coarsest dyadic
+# distance: from DYADIC_LOW of its length above its end nearer the acute corner to
+# DYADIC_HIGH below the other, about its middle half. Not exactly a quarter at each
+# end (see OFF_LATTICE): a subsegment from a quarter to a third of the unit has a
+# window ending at exactly 5/16, a dyadic, where rounding chose between 5/16 and 9/32,
+# and an input scaled by 1e-9 was refined differently from the original.
+DYADIC_LOW = 0.25 - 0.25 * OFF_LATTICE
+DYADIC_HIGH = 0.25 + 0.25 * OFF_LATTICE
 N_BUCKETS = 262 * CLASSES_PER_OCTAVE
 BUCKET_OFFSET = N_BUCKETS - 4 * CLASSES_PER_OCTAVE
 # The queue keeps each class as a chain of blocks of BLOCK entries, so that taking
