@@ -91,6 +91,30 @@ def test_minus_u_rounds_keep_every_sliver(key):
     assert outcome.kind == "valid", f"{outcome.kind}: {outcome.message}; rerun: {case.rerun()}"
 
 
+@pytest.mark.parametrize("key", [("collinear", 825, "q25u", "scale1e-9"), ("collinear", 825, "q25u", "none"),
+                                 ("refined", 646, "q25u", "scale1e-9")], ids=lambda k: "-".join(map(str, k)))
+def test_minus_u_rounds_finish_next_to_precision_limited_slivers(key):
+    """-u's -r rounds keep an edge between triangles of different area bounds as a
+    constraint, so the two long edges of a sliver left from the round before (a Steiner
+    point a unit in the last place from an input vertex, two input points 1e-13 apart
+    next to a hull edge) became segments meeting at an angle of about rounding, or
+    running side by side 1e-13 apart. Their splits cascaded along them until the safety
+    budget ran out: the segments' far ends were at different distances from their
+    common vertex, so the midpoints on the two did not match and each encroached the
+    other (now every split of a segment with an acute end is at a dyadic distance from
+    it); the corner's angle was found as a full turn (its two directions had the same
+    pseudo-angle); and vertices within rounding of the other segment kept splitting it
+    (now left, as below double precision). See also tests/test_thin_wedges.py."""
+    try:
+        case = make_case(*key)
+    except CaseUnavailable as exc:
+        pytest.skip(str(exc))
+    status, outcome = call_isolated(run_and_check, (case,), TIMEOUT)
+    assert status == "ok", f"delmesh did not finish: {status}; rerun: {case.rerun()}"
+    assert outcome.kind == "valid", f"{outcome.kind}: {outcome.message}; rerun: {case.rerun()}"
+    assert case.min_input_angle >= 60  # (a point set: no small input angle excuses a give-up)
+
+
 @pytest.mark.parametrize("transform", ["none", "scale1e-9"])
 def test_no_cascade_into_a_wide_corner(transform):
     """At an input vertex where two segments meet at about 100 degrees, -pq33D halved
