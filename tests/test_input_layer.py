@@ -294,3 +294,18 @@ def test_a_pypi_result_passed_back_is_not_an_unknown_key():
     assert {"neighbors", "edges", "edge_markers", "triangles"} <= set(out)
     assert len(compat.triangulate(out, "p")["triangles"]) == len(out["triangles"])
     assert len(Geometry.from_dict(out).points) == len(out["vertices"])
+
+
+@pytest.mark.parametrize("rows", [3, 1000])  # (small tables are read in Python, large ones by numpy)
+def test_index_ranges_are_checked_alike_in_small_and_large_tables(rows):
+    n = rows + 1
+    vertices = np.column_stack([np.arange(n, dtype=float), np.arange(n, dtype=float) ** 2])
+    segments = np.column_stack([np.arange(rows), np.arange(1, n)])
+    segments[-1, 1] = n + 4
+    with pytest.raises(InvalidInputError) as caught:
+        delmesh.triangulate({"vertices": vertices, "segments": segments}, "p")
+    assert str(caught.value) == (f"segments: segment {rows - 1} ({rows - 1}, {n + 4}) refers to vertex {n + 4}, "
+                                 f"out of range 0..{n - 1}")
+    segments[-1, 1] = -2
+    with pytest.raises(InvalidInputError, match=rf"^segments: segment {rows - 1} .* refers to vertex -2, out of"):
+        delmesh.triangulate({"vertices": vertices, "segments": segments}, "p")

@@ -72,6 +72,8 @@ DICT_KEYS = ("vertices", "vertex_markers", "vertex_attributes", "segments", "seg
              "regions", "triangles", "triangle_attributes", "triangle_max_area", "neighbors", "edges",
              "edge_markers")
 
+_DICT_KEY_SET = frozenset(DICT_KEYS)
+
 HELPER_MARKER = -(2**62)  # segment marker of -r's scaffolding edges (see read_mesh)
 
 
@@ -254,23 +256,26 @@ def index_rows(value: Any, name: str, width: int | tuple[int, ...], count: int |
             raise _shape_error(name, arr, " or ".join(f"({letter}, {w})" for w in widths))
         return np.zeros((0, widths[0]), np.int64)
     arr = _integers(arr, name, noun)
-    # One reduction for the range: shifted to start at 0, a value below ``low`` wraps
-    # around to a huge unsigned one (a min and a max cost a microsecond more on small
-    # inputs, where this shows)
-    if arr.size and (arr if low == 0 else arr - low).view(np.uint64).max() >= (
-            2**63 if count is None else max(count - low, 0)):
-        _raise_out_of_range(arr, name, count, noun, of, low)
+    if arr.size:
+        if arr.size <= _SMALL:
+            # (a numpy reduction costs 5-10 us right after a kernel ran, with the caches
+            # cold: a tenth of a small mesh's whole call; Python's min and max, 1-2 us)
+            numbers = arr.ravel().tolist()
+            lo, hi = min(numbers), max(numbers)
+        else:
+            lo, hi = int(arr.min()), int(arr.max())
+        if lo < low or (count is not None and hi >= count):
+            _raise_out_of_range(arr, name, count, noun, of, low)
     return arr
 
 
+_SMALL = 512  # up to this many numbers, index_rows reads them in Python
+
+
 def _raise_out_of_range(arr: np.ndarray, name: str, count: int | None, noun: str, of: str, low: int) -> None:
-    """Raise for the first row of ``arr`` with a number outside ``low..count-1`` (none: an
-    overflow in index_rows's shift, of numbers near 2**63, which are in range)."""
+    """Raise for the first row of ``arr`` with a number outside ``low..count-1``."""
     out = (arr < low) if count is None else (arr < low) | (arr >= count)
-    rows = np.flatnonzero(out.any(axis=1))
-    if not len(rows):
-        return
-    row = int(rows[0])
+    row = int(np.flatnonzero(out.any(axis=1))[0])
     bad = int(arr[row][out[row]][0])
     if count is not None and count <= low:
         where = f"but there are no {of} numbers to refer to"
@@ -396,10 +401,10 @@ def pslg(vertices: Any, vertex_markers: Any = None, vertex_attributes: Any = Non
 
 def check_dict(source: Any) -> None:
     """Raise unless ``source`` is a mapping of PyPI triangle's keys with 'vertices'."""
-    if not isinstance(source, Mapping):
+    if type(source) is not dict and not isinstance(source, Mapping):
         raise InvalidInputError(f"expected a dict of PyPI triangle's keys, got {type(source).__name__}")
-    unknown = [key for key in source if key not in DICT_KEYS]
-    if unknown:
+    if not source.keys() <= _DICT_KEY_SET:
+        unknown = [key for key in source if key not in _DICT_KEY_SET]
         raise InvalidInputError(f"input dict: unknown key(s) {sorted(map(str, unknown))}; "
                                 f"the keys are PyPI triangle's: {', '.join(DICT_KEYS)}")
     if source.get("vertices") is None:
