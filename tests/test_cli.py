@@ -943,7 +943,10 @@ def test_the_first_compilation_of_a_delmesh_kernel_is_announced_once(caplog):
     kernel logs one line on the "delmesh" logger, later ones nothing."""
     import numba
 
-    from delmesh.kernels import _config
+    from delmesh.kernels import _config, _engine
+    from delmesh.kernels import predicates
+
+    _engine.compiled(predicates.orient2d)  # (numba in use: the listener is registered)
 
     def twice(x):
         return 2 * x
@@ -951,7 +954,7 @@ def test_the_first_compilation_of_a_delmesh_kernel_is_announced_once(caplog):
     twice.__module__ = "delmesh.kernels.announce_test"
     first, second = numba.njit(twice), numba.njit(lambda x: 3 * x)
     second.py_func.__module__ = "delmesh.kernels.announce_test"
-    _config._CompileNotice.said = False
+    _config._compile_notice["said"] = False
     with caplog.at_level(logging.INFO, logger="delmesh"):
         assert first(2) == 4 and first(3) == 6 and second(1) == 3
     assert [r.getMessage() for r in caplog.records] == [_config.COMPILE_NOTICE]

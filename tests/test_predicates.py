@@ -20,14 +20,15 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from delmesh.kernels import _engine
 from delmesh.kernels import predicates as P
 
-JIT = hasattr(P.orient2d, "py_func")
+JIT = _engine.mode() != _engine.INTERPRETED
 
 
 def py(fn):
-    """Pure-Python version of a kernel (the function itself without JIT)."""
-    return getattr(fn, "py_func", fn)
+    """The interpreted version of a kernel (calling the interpreted versions of others)."""
+    return _engine.interpreted(fn)
 
 
 HYP = settings(
@@ -219,6 +220,7 @@ def test_no_fused_multiply_add_in_machine_code():
     from delmesh.kernels._config import JIT_OPTIONS
 
     opts = dict(JIT_OPTIONS, cache=False)
+    _engine.compiled(P.orient2d)  # (numba in use: the kernels' globals are numba's dispatchers)
     cases = [
         (P.split, (1.5,)),
         (P.two_product_presplit, (1.5, 2.5, 2.0, 0.5)),
@@ -893,7 +895,7 @@ def test_wide_integer_spans_skip_the_small_integer_stage():
 
 
 # ---------------------------------------------------------------------------
-# the pure-Python path (NUMBA_DISABLE_JIT)
+# the interpreted engine (NUMBA_DISABLE_JIT=1 chooses it, as DELMESH_ENGINE=interpreted)
 # ---------------------------------------------------------------------------
 
 def test_pure_python_versions_small_subset():
@@ -920,8 +922,8 @@ def test_pure_python_versions_small_subset():
 _NOJIT_SCRIPT = textwrap.dedent("""
     import math
     from fractions import Fraction as F
+    import sys
     from delmesh.kernels import predicates as P
-    assert not hasattr(P.orient2d, "py_func")
     u = 2.0 ** -53
     for i in range(6):
         for j in range(6):
@@ -936,6 +938,7 @@ _NOJIT_SCRIPT = textwrap.dedent("""
     assert P.incircle(*args) < 0
     args[7] = math.nextafter(math.nextafter(args[7], -math.inf), -math.inf)
     assert P.incircle(*args) > 0
+    assert "numba" not in sys.modules  # (interpreted: numba is not even imported)
     print("ok")
 """)
 

@@ -361,13 +361,15 @@ def compile_main(argv: Sequence[str]) -> int:
     if argv:
         print("usage: delmesh --compile", file=sys.stderr)
         return EXIT_USAGE
+    from delmesh.kernels import _engine
+
     started = time.perf_counter()
     jobs = _compile_jobs()
     for i, (name, job) in enumerate(jobs, 1):
         sys.stderr.write(f"delmesh: [{i}/{len(jobs)}] {name} ...")
         sys.stderr.flush()
         t0 = time.perf_counter()
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _engine.using(_engine.COMPILED):  # (small jobs: else interpreted)
             warnings.simplefilter("ignore")
             job()
         sys.stderr.write(f" {time.perf_counter() - t0:.1f} s\n")

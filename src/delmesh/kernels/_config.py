@@ -3,13 +3,16 @@
 Kernels are compiled with ``cache=True`` so that a second process loads machine code
 from ``__pycache__`` instead of recompiling (first-run compile is the slow part), and
 never with ``fastmath``: the exact predicates rely on IEEE-754 round-to-nearest
-semantics and on the compiler not re-associating floating-point sums.
+semantics and on the compiler not re-associating floating-point sums. The decorators
+make ``_engine.Kernel``s: numba is imported, and the dispatchers made, only when a
+kernel is first run compiled (_engine's rule); what needs numba is in
+``_when_numba_is_imported``.
 """
 import logging
 
-import numba
-from numba.core import event as _numba_event
-from numba.core import types as _types
+import numpy as np
+
+from . import _engine
 
 JIT_OPTIONS = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
 
@@ -20,50 +23,58 @@ JIT_OPTIONS = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
 COMPILE_NOTICE = ("compiling delmesh's kernels for this machine, once (up to a minute or two; later "
                   "processes load them from numba's cache, and `delmesh --compile` compiles them all)")
 log = logging.getLogger("delmesh")
+_compile_notice = {"said": False}
 
 
-class _CompileNotice(_numba_event.Listener):
-    """Logs COMPILE_NOTICE at the first compilation of a delmesh kernel (numba sends
-    "numba:compile" only on a cache miss)."""
+def _prepare(dispatcher) -> None:
+    """What every dispatcher gets when numba makes it (the Kernel's ``prepare``).
 
-    said = False
-
-    def on_start(self, event) -> None:
-        if not _CompileNotice.said and event.data["dispatcher"].py_func.__module__.startswith("delmesh."):
-            _CompileNotice.said = True
-            log.info(COMPILE_NOTICE)
-
-    def on_end(self, event) -> None:
-        pass
-
-
-_numba_event.register("numba:compile", _CompileNotice())
-
-
-def _typed_without_literals(dispatcher):
-    """Make calls from compiled code type their constant arguments as plain numbers.
-
-    numba compiles a function called from another with a constant argument (``f(a, 4)``)
-    for that value (``Literal[int](4)``): one more compilation for every distinct
-    constant at every call site (``set_triangle`` was compiled six times, the insertion
-    loop twice, for its first call's ``n_tri = 4``). Calls are typed here as for any
-    value of the argument's type; the constants still reach LLVM, which folds them.
+    Calls from compiled code type their constant arguments as plain numbers: numba
+    compiles a function called from another with a constant argument (``f(a, 4)``) for
+    that value (``Literal[int](4)``), one more compilation for every distinct constant
+    at every call site (``set_triangle`` was compiled six times, the insertion loop
+    twice, for its first call's ``n_tri = 4``). The constants still reach LLVM, which
+    folds them.
     """
-    if numba.config.DISABLE_JIT:
-        return dispatcher  # a plain Python function
+    from numba.core import types
+
     typed = dispatcher.get_call_template
 
     def get_call_template(args, kws):
-        return typed(tuple(_types.unliteral(a) for a in args), {k: _types.unliteral(v) for k, v in kws.items()})
+        return typed(tuple(types.unliteral(a) for a in args), {k: types.unliteral(v) for k, v in kws.items()})
 
     dispatcher.get_call_template = get_call_template
-    return dispatcher
+    if not _compile_notice.get("listening"):
+        _compile_notice["listening"] = True
+        _listen_for_compilations()
 
 
-def kernel(fn):
-    """Decorate a numba kernel with the project's compilation flags."""
-    return _typed_without_literals(numba.njit(**JIT_OPTIONS)(fn))
+def _listen_for_compilations() -> None:
+    """Log COMPILE_NOTICE at the first compilation of a delmesh kernel in this process
+    (numba sends "numba:compile" only on a cache miss)."""
+    from numba.core import event
 
+    class CompileNotice(event.Listener):
+        def on_start(self, event) -> None:
+            if not _compile_notice["said"] and event.data["dispatcher"].py_func.__module__.startswith("delmesh."):
+                _compile_notice["said"] = True
+                log.info(COMPILE_NOTICE)
+
+        def on_end(self, event) -> None:
+            pass
+
+    event.register("numba:compile", CompileNotice())
+
+
+def kernel(fn=None, *, polls: str | None = None):
+    """Decorate a kernel: compiled with the project's flags, or interpreted (_engine).
+
+    ``@kernel(polls="progress")``: the kernel writes its progress to that argument now
+    and then, so that an interpreted run can be stopped there (_engine, rule 3).
+    """
+    if fn is None:
+        return lambda f: _engine.register(f, JIT_OPTIONS, _prepare, polls)
+    return _engine.register(fn, JIT_OPTIONS, _prepare)
 
 
 def helper(fn):
@@ -74,7 +85,7 @@ def helper(fn):
     call that passes arrays paid ~15 ns of atomic increments, inlined or not (measured:
     ``is_ghost`` 15 ns -> 1 ns per call). They must not create arrays.
     """
-    return _typed_without_literals(numba.njit(_nrt=False, **JIT_OPTIONS)(fn))
+    return _engine.register(fn, dict(JIT_OPTIONS, _nrt=False), _prepare)
 
 
 def inlined_helper(fn):
@@ -88,50 +99,52 @@ def inlined_helper(fn):
     (inlining every refinement helper cost 20 s more first-run compilation for a few
     per cent).
     """
-    return numba.njit(_nrt=False, inline="always", **JIT_OPTIONS)(fn)
+    return _engine.register(fn, dict(JIT_OPTIONS, _nrt=False, inline="always"), _prepare)
 
 
-if numba.config.DISABLE_JIT:
+def stack_empty(n):
+    """A float64 work array of length ``n`` (a constant): in compiled code on the
+    caller's stack (_stack_empty_intrinsic), interpreted an ordinary array."""
+    return np.empty(n)
 
-    def stack_empty(n):
-        """Pure-Python stand-in of the stack buffer (JIT disabled)."""
-        import numpy as np
 
-        return np.empty(n)
+def _stack_empty_intrinsic():
+    """stack_empty in compiled code: a work array on the caller's stack.
 
-else:
-    from llvmlite import ir as _ir
-    from numba.core import cgutils as _cgutils
-    from numba.core import types as _types
-    from numba.extending import intrinsic as _intrinsic
+    It has no reference-counted owner, so kernels that need scratch space (the exact
+    predicates' expansions) can be compiled as ``helper``s; the buffer lives as long as
+    the calling function's frame, so it must not be returned.
+    """
+    from llvmlite import ir
+    from numba.core import cgutils, types
+    from numba.extending import intrinsic
 
-    @_intrinsic
+    @intrinsic
     def stack_empty(typingctx, n):
-        """A float64 work array of compile-time length ``n`` on the caller's stack.
-
-        It has no reference-counted owner, so kernels that need scratch space (the
-        exact predicates' expansions) can be compiled as ``helper``s; the buffer lives
-        as long as the calling function's frame, so it must not be returned.
-        """
-        if not isinstance(n, _types.IntegerLiteral):
+        if not isinstance(n, types.IntegerLiteral):
             return None
         length = n.literal_value
-        array_type = _types.Array(_types.float64, 1, "C")
+        array_type = types.Array(types.float64, 1, "C")
 
         def codegen(context, builder, signature, args):
-            double = context.get_data_type(_types.float64)
-            buffer = _cgutils.alloca_once(builder, double, size=length)
+            double = context.get_data_type(types.float64)
+            buffer = cgutils.alloca_once(builder, double, size=length)
             array = context.make_array(array_type)(context, builder)
-            intp = context.get_value_type(_types.intp)
+            intp = context.get_value_type(types.intp)
             itemsize = context.get_abi_sizeof(double)
             context.populate_array(
                 array,
                 data=buffer,
-                shape=[_ir.Constant(intp, length)],
-                strides=[_ir.Constant(intp, itemsize)],
-                itemsize=_ir.Constant(intp, itemsize),
+                shape=[ir.Constant(intp, length)],
+                strides=[ir.Constant(intp, itemsize)],
+                itemsize=ir.Constant(intp, itemsize),
                 meminfo=None,
             )
             return array._getvalue()
 
         return array_type(n), codegen
+
+    return stack_empty
+
+
+_engine.stand_in(stack_empty, _stack_empty_intrinsic)

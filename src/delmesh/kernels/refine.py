@@ -516,7 +516,7 @@ def _set_vertex_edges(tri_vertex, n_tri, vertex_edge):
             vertex_edge[v] = e
 
 
-@kernel
+@kernel(polls="progress")
 def refine_carved(points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, carve_state,
                   region, max_area_of, min_angle, max_area, use_local_area, max_steiner,
                   no_steiner, conforming, size_field, size_box, progress):
