@@ -25,7 +25,7 @@ from delmesh.kernels import _engine
 from delmesh.kernels import refine as refine_kernels
 from stress_cases import FAMILIES, CaseUnavailable, make_case, plan, run_delmesh
 
-SAMPLES = Path(__file__).resolve().parents[2] / "shared" / "data" / "triangle-examples"
+SAMPLES = Path(__file__).resolve().parent / "data"  # (Triangle's samples, tests/data/SOURCE.md)
 
 
 def _same(a, b, where="result") -> None:
@@ -98,8 +98,6 @@ def test_stress_cases_mesh_the_same_in_both_engines(key):
 ])
 def test_samples_mesh_the_same_in_both_engines(name, switches):
     path = SAMPLES / name
-    if not path.exists():
-        pytest.skip(f"{path} not here")
     _assert_same_both_ways(lambda: _grid_arrays(delmesh.triangulate(str(path), switches)))
 
 
