@@ -3,21 +3,24 @@
 Same data, same process, after JIT warm-up; each case runs several times and the table
 shows median times and the median of the per-run ratios to Triangle (this machine is
 shared and noisy, so ratios measured side by side are what to quote). Also measures:
-peak memory at 1e6 points (each method in a fresh subprocess, ru_maxrss growth), the
-first-run JIT compile time (empty numba cache), and the wall time of a second process
-running the CLI on a 10-point input (warm cache).
+peak memory at 1e6 points (each method in a fresh subprocess, ru_maxrss growth). Start-up
+(first runs, fresh processes) is bench/bench_startup.py's.
 
     python bench/bench_delaunay.py            # full table (a few minutes)
     python bench/bench_delaunay.py --quick    # smaller sizes, fewer repeats
 """
 from __future__ import annotations
 
-import argparse
 import os
+
+# Warm speed is the compiled kernels' speed (a process otherwise runs its small calls
+# interpreted, for up to a few seconds: delmesh/kernels/_engine.py).
+os.environ.setdefault("DELMESH_ENGINE", "compiled")
+
+import argparse
 import statistics
 import subprocess
 import sys
-import tempfile
 import textwrap
 import time
 
@@ -127,26 +130,6 @@ def peak_memory(n: int) -> None:
         print(f"peak memory above the input, {method:<9} {n:.0e} points: {float(out.stdout):8.1f} MiB")
 
 
-def jit_times() -> None:
-    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as work:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        code = "import time; t=time.perf_counter(); import numpy as np, delmesh; delmesh.delaunay(np.random.rand(10,2)); print(time.perf_counter()-t)"
-        cold = float(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout)
-        print(f"first run, empty JIT cache (compile): {cold:6.2f} s")
-        node = os.path.join(work, "ten.node")
-        pts = np.random.default_rng(3).random((10, 2))
-        with open(node, "w") as fh:
-            fh.write("10 2 0 0\n" + "".join(f"{i + 1} {float(x)!r} {float(y)!r}\n" for i, (x, y) in enumerate(pts)))
-        cli = [sys.executable, "-m", "delmesh.cli", "-Q", node]
-        subprocess.run(cli, env=env, check=True)  # fills the cache for the CLI's path
-        walls = []
-        for _ in range(3):
-            t0 = time.perf_counter()
-            subprocess.run(cli, env=env, check=True)
-            walls.append(time.perf_counter() - t0)
-        print(f"second process, CLI on 10 points (warm cache): {statistics.median(walls):6.2f} s wall (bar 1.5 s)")
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
@@ -157,7 +140,6 @@ def main() -> None:
     small_inputs_table()
     if not args.no_memory:
         peak_memory(100_000 if args.quick else 1_000_000)
-    jit_times()
 
 
 if __name__ == "__main__":

@@ -24,6 +24,12 @@ right-hand side (lumped vs. consistent mass), O(h^2); the bench prints that diff
 """
 from __future__ import annotations
 
+import os
+
+# Warm speed is the compiled kernels' speed (a process otherwise runs its small calls
+# interpreted, for up to a few seconds: delmesh/kernels/_engine.py).
+os.environ.setdefault("DELMESH_ENGINE", "compiled")
+
 import argparse
 import statistics
 import time

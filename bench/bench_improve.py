@@ -22,6 +22,12 @@ and vertex (flat if a sweep is linear in the number of vertices).
 """
 from __future__ import annotations
 
+import os
+
+# Warm speed is the compiled kernels' speed (a process otherwise runs its small calls
+# interpreted, for up to a few seconds: delmesh/kernels/_engine.py).
+os.environ.setdefault("DELMESH_ENGINE", "compiled")
+
 import argparse
 import time
 from pathlib import Path

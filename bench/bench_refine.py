@@ -9,6 +9,12 @@ of the per-run time ratios, and the ratio of triangle counts.
 """
 from __future__ import annotations
 
+import os
+
+# Warm speed is the compiled kernels' speed (a process otherwise runs its small calls
+# interpreted, for up to a few seconds: delmesh/kernels/_engine.py).
+os.environ.setdefault("DELMESH_ENGINE", "compiled")
+
 import argparse
 import statistics
 from pathlib import Path

@@ -1,5 +1,7 @@
 """Time to first result: whole processes, from an empty numba cache (cold) and again (warm).
 
+Small jobs run on the interpreted kernels (kernels/_engine.py), so their cold and warm
+times differ little; the 20000-point job runs compiled and shows what compiling costs.
 Each job runs as a fresh ``python`` process, timed from start to exit, first with
 ``NUMBA_CACHE_DIR`` pointing at an empty directory (every kernel the job needs is
 compiled) and then again with that cache filled (they are loaded). The anchors run the
@@ -26,21 +28,29 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "sunflower_ring.poly"
 
-POINTS = """
+
+def points(name: str, n: int) -> str:
+    """Job source that writes n random points to OUT/name.node."""
+    return f"""
 import numpy as np
-rng = np.random.default_rng(0)
-pts = rng.random((10, 2))
-with open(OUT + "/ten.node", "w") as f:
-    f.write("10 2 0 0\\n" + "".join(f"{i} {x:.17g} {y:.17g}\\n" for i, (x, y) in enumerate(pts)))
+pts = np.random.default_rng(0).random(({n}, 2))
+with open(OUT + "/{name}.node", "w") as f:
+    f.write("{n} 2 0 0\\n" + "".join(f"{{i}} {{x:.17g}} {{y:.17g}}\\n" for i, (x, y) in enumerate(pts)))
 """
+
+
 
 # name -> (delmesh job, anchor job, anchor name); jobs are Python source with OUT, the
 # scratch directory, and EXAMPLE defined
 JOBS = {
     "import delmesh": ("import delmesh", "import triangle", "triangle"),
     "CLI, 10 points": (
-        POINTS + "from delmesh.cli import main; main(['-Q', OUT + '/ten.node'])",
-        POINTS + "import triangle; d = triangle.load(OUT, 'ten'); triangle.triangulate(d, 'Q')",
+        points("ten", 10) + "from delmesh.cli import main; main(['-Q', OUT + '/ten.node'])",
+        points("ten", 10) + "import triangle; d = triangle.load(OUT, 'ten'); triangle.triangulate(d, 'Q')",
+        "triangle"),
+    "CLI -q30, 20000 points (large: compiled)": (
+        points("many", 20000) + "from delmesh.cli import main; main(['-Qq30', OUT + '/many.node'])",
+        points("many", 20000) + "import triangle; d = triangle.load(OUT, 'many'); triangle.triangulate(d, 'q30Q')",
         "triangle"),
     "CLI -pq30a0.01evn sunflower_ring.poly (README)": (
         "import shutil; shutil.copy(EXAMPLE, OUT)\n"
