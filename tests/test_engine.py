@@ -116,6 +116,16 @@ def test_point_sets_voronoi_hulls_and_remeshing_agree():
                                                                     "rpq33a0.002")))
 
 
+@pytest.mark.parametrize("name, switches", [("A.poly", "pq30a0.01"), ("face.poly", "pev"), ("dots.node", "vn"),
+                                             ("box.poly", "pcq33a0.045o2")])
+def test_the_compat_layer_returns_the_same_in_both_engines(name, switches):
+    """PyPI triangle's layout (int32 arrays, bfaces with the domain on their right)."""
+    from delmesh.compat import triangle as compat
+
+    data = compat.load(str(SAMPLES), Path(name).stem)
+    _assert_same_both_ways(lambda: compat.triangulate(data, switches))
+
+
 def test_finite_volumes_restricted_voronoi_and_improvement_agree():
     geometry = delmesh.Geometry()
     geometry.add_rectangle(0, 0, 1, 1)
@@ -166,6 +176,14 @@ def test_an_interpreted_run_that_raises_is_rerun_compiled_from_its_restored_argu
     np.testing.assert_array_equal(seen[0], np.arange(4.0))
     with _engine.using(_engine.INTERPRETED), pytest.raises(ZeroDivisionError):
         _engine._call(kernel, (a,))
+
+
+def test_an_interpreted_run_that_indexes_outside_an_array_is_an_internal_error():
+    """Compiled code does not check bounds: rerunning compiled would read outside the
+    array, so an IndexError is reported, not rerun."""
+    kernel = _engine.Kernel(lambda a: a[len(a)], {}, lambda d: None)
+    with _engine.using(_engine.AUTO), pytest.raises(delmesh.errors.InternalError, match="indexed outside"):
+        _engine._call(kernel, (np.zeros(3),))
 
 
 def test_a_polling_kernel_interpreted_past_its_deadline_is_stopped_and_rerun(monkeypatch):

@@ -40,9 +40,10 @@ class OptionsError(DelmeshError, ValueError):
 
 
 class InternalError(DelmeshError, RuntimeError):
-    """A mesh failed delmesh's own integrity check (kernels/integrity.py): a bug in
-    delmesh, never the caller's fault. Raised instead of returning the broken mesh;
-    the message names the stage after which the check failed."""
+    """A bug in delmesh, never the caller's fault: a mesh failed delmesh's own integrity
+    check (kernels/integrity.py; the message names the stage after which), or an
+    interpreted kernel indexed outside an array (kernels/_engine.py). Raised instead of
+    returning a broken mesh."""
 
 
 class MeshCheckWarning(UserWarning):

@@ -27,7 +27,8 @@ The rule (``_call``; a kernel called by another kernel runs in its caller's engi
 4. An interpreted run that was stopped, or that raised (Python raises where numba's
    numpy error model gives inf or NaN, e.g. a float division by zero), is run again
    compiled, from its arguments as they were (restored first: kernels write into
-   their arguments).
+   their arguments). Except an IndexError: compiled code does not check bounds, so
+   the compiled run would read or write outside an array; that is an InternalError.
 
 A kernel is a ``Kernel`` (its Python function, and numba's dispatcher of it once numba
 is needed). When numba is first needed, every kernel gets its dispatcher at once and
@@ -47,6 +48,8 @@ import time
 import types
 
 import numpy as np
+
+from ..errors import InternalError
 
 SMALL_SIZE = 16000  # array elements: 5000 triangles or 8000 points, about a second interpreted
 INTERPRETED_BUDGET = 5.0  # seconds per process
@@ -214,6 +217,11 @@ def _interpreted_or_compiled(kernel: Kernel, args):
     try:
         with np.errstate(all="ignore"):  # numba's numpy error model: inf and NaN, silently
             return interpreted(kernel)(*call)
+    except IndexError as exc:
+        if strict:
+            raise
+        raise InternalError(f"delmesh's kernel {kernel.py_func.__qualname__} indexed outside an array ({exc}); "
+                            "no result is returned. This is a bug in delmesh: please report the input") from exc
     except Exception as exc:
         if strict:
             raise
