@@ -74,6 +74,14 @@ ACUTE_CORNER = math.radians(60.0)  # a whole segment, between two input vertices
 # circumcentres lay beyond the segment, and the splits that followed halved it towards
 # the point until rounding made them coincide (zero-area triangles in -u rounds).
 FLAT_LENS = 0.5
+# A Steiner point not yet inserted gives way to a subsegment it sees at 120 degrees or
+# more (the diametral lens of 30 degrees: cos 60 degrees), even where the bound's own lens
+# is thinner (below 30 degrees: 140 at -q20). Inserted at 135 degrees from a hull edge,
+# the circumcentre of a triangle beside it left skinny triangles between it and the edge,
+# and four more points followed (diamond_02_00009 -q20: 26 triangles against Triangle's
+# 20, now 20; A.poly -pq20 65 against 60, now 61). Vertices already in the mesh encroach
+# by the bound's lens, as before.
+CANDIDATE_LENS = 0.5
 
 
 @helper
@@ -893,6 +901,8 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
     n_steiner = counters[C_STEINER]
     rounds = counters[C_ROUNDS]
     status = DONE
+    # (see CANDIDATE_LENS; -D and -s keep theirs)
+    candidate_lens = min(lens, CANDIDATE_LENS) if lens > 0.0 else lens
     while n_enc > 0 or meta[Q_COUNT] > 0 or counters[C_PENDING] >= 0:
         if (3 * (n_tri + 2) > tri_vertex.shape[0] or n_tri + 2 > state.shape[0]
                 or 0 < region.shape[0] < n_tri + 2 or 0 < max_area_of.shape[0] < n_tri + 2
@@ -952,7 +962,7 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                 if (check_segments or no_steiner == 0) and (
                         code == FOUND_IN or (code == FOUND_ON_EDGE and edge_mark[e] == 0)):
                     held = _encroached_in_holder(points, tri_vertex, twin, edge_mark, code == FOUND_IN, e, px, py,
-                                                 lens if check_segments else FLAT_LENS)
+                                                 candidate_lens if check_segments else FLAT_LENS)
                 if code == BLOCKED or (code == FOUND_ON_EDGE and edge_mark[e] != 0):
                     # a subsegment lies between t and the Steiner point, or the point falls on
                     # one: split that instead
@@ -991,7 +1001,8 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                     _, n_log = legalize(points, tri_vertex, twin, edge_mark, stack, n_stack, vertex_edge, check_segments)
                     n_hit = 0
                     if check_segments:
-                        n_hit = _encroached_link(points, tri_vertex, twin, edge_mark, vertex_edge, p, hits, lens)
+                        n_hit = _encroached_link(points, tri_vertex, twin, edge_mark, vertex_edge, p, hits,
+                                                 candidate_lens)
                     if n_hit > 0:
                         _undo_insertion(tri_vertex, twin, edge_mark, vertex_edge, stack, n_log, code == FOUND_IN,
                                         tt, e, f_old, n_tri)
