@@ -71,7 +71,6 @@ def _mode_from_environment() -> str:
 
 _mode = _mode_from_environment()
 _spent = 0.0  # seconds this process spent in interpreted kernels
-_inside = threading.local()  # .active: this thread runs an interpreted kernel
 _lock = threading.RLock()
 
 
@@ -115,6 +114,9 @@ class Kernel:
         functools.update_wrapper(self, py_func)
 
     def __call__(self, *args):
+        dispatcher = self.dispatcher
+        if dispatcher is not None and (_mode == COMPILED or (dispatcher.overloads and _mode == AUTO)):
+            return _numba_call(dispatcher, *args)  # (the common case first: ~0.1 us)
         return _call(self, args)
 
     def __getattr__(self, name):
@@ -163,8 +165,6 @@ def compiled(kernel):
 
 def _call(kernel: Kernel, args):
     """Run kernel(*args) by the rule of the module docstring."""
-    if getattr(_inside, "active", False):  # (called from an interpreted kernel by a path the twins miss)
-        return interpreted(kernel)(*args)
     if _mode == INTERPRETED:
         return _interpreted_or_compiled(kernel, args)
     dispatcher = kernel.dispatcher
@@ -213,7 +213,6 @@ def _interpreted_or_compiled(kernel: Kernel, args):
         progress.stop_at = float("inf") if strict else time.perf_counter() + INTERPRETED_DEADLINE
         call[kernel.polls] = progress
     started = time.perf_counter()
-    _inside.active = True
     try:
         with np.errstate(all="ignore"):  # numba's numpy error model: inf and NaN, silently
             return interpreted(kernel)(*call)
@@ -228,7 +227,6 @@ def _interpreted_or_compiled(kernel: Kernel, args):
         log.debug("%s interpreted stopped (%s); running it compiled", kernel.py_func.__qualname__,
                   "its deadline" if isinstance(exc, _OutOfTime) else repr(exc))
     finally:
-        _inside.active = False
         _spent += time.perf_counter() - started
     progress = args[kernel.polls] if kernel.polls is not None else None
     for array, copy in zip(arrays, saved):
@@ -251,8 +249,13 @@ def _use_numba() -> None:
         from numba.core.registry import CPUDispatcher
 
         _numba_call = CPUDispatcher.__call__  # (numba's own call, bypassing the subclass's)
+        def call(self, *args):
+            if _mode == COMPILED or (self.overloads and _mode == AUTO):
+                return _numba_call(self, *args)
+            return _call(self.kernel, args)
+
         _dispatcher_type = type("KernelDispatcher", (CPUDispatcher,), {
-            "__call__": lambda self, *args: _call(self.kernel, args),
+            "__call__": call,
             "__doc__": "numba's dispatcher of a delmesh kernel; called from Python it applies _engine's rule"})
         for kernel in _kernels:
             if kernel.dispatcher is None:
