@@ -1336,8 +1336,6 @@ def test_progress_reports_and_ctrl_c_stops_a_long_refinement():
     """With a progress callback the pipeline kernel runs in a worker thread: the callback
     sees the Steiner count grow every half second, and a KeyboardInterrupt raised in it
     (Ctrl-C) reaches the caller, without a mesh (the kernel is asked to stop)."""
-    from delmesh import mesher
-
     seen = []
 
     def progress(steiner, seconds):
@@ -1348,12 +1346,20 @@ def test_progress_reports_and_ctrl_c_stops_a_long_refinement():
             raise KeyboardInterrupt
 
     square = {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]], "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
-    mesher.PROGRESS["callback"] = progress
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            delmesh.triangulate(square, "pq30a0.0000001")  # ~10M triangles, ~3 s if not stopped
-    finally:
-        mesher.PROGRESS.pop("callback", None)
+    with pytest.raises(KeyboardInterrupt):
+        delmesh.triangulate(square, "pq30a0.0000001", progress=progress)  # ~10M triangles, ~3 s if not stopped
     counts, seconds = zip(*seen)
     assert len(seen) >= 2 and 0 <= counts[0] < counts[-1]
     assert list(counts) == sorted(counts) and list(seconds) == sorted(seconds)
+
+
+def test_an_exception_in_the_progress_callback_stops_meshing_and_reaches_the_caller():
+    import threading
+
+    def progress(steiner, seconds):
+        raise ValueError("stop here")
+
+    square = {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]], "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
+    with pytest.raises(ValueError, match="stop here"):
+        delmesh.triangulate(square, "pq30a0.0000001", progress=progress)
+    assert not any(t.name == "delmesh-mesh" for t in threading.enumerate())  # the worker stopped

@@ -246,13 +246,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         # Always through the callback: refinement then runs in a worker thread, so that
         # Ctrl-C is noticed at once (a numba kernel on the main thread would delay it).
         show = not options.quiet and sys.stderr.isatty()
-        mesher.PROGRESS["callback"] = _show_progress if show else _no_progress
         with warnings.catch_warnings(record=True) as caught, _log_on_stderr(not options.quiet):
             warnings.simplefilter("always")
             try:
-                grid, report = mesher.run(given.path, options)
+                grid, report = mesher.run(given.path, options, progress=_show_progress if show else _no_progress)
             finally:
-                mesher.PROGRESS.pop("callback", None)
                 _end_progress()
         for w in caught:
             print(f"delmesh: warning: {w.message}", file=sys.stderr)

@@ -12,7 +12,7 @@ import functools
 import os
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -114,7 +114,7 @@ def read_input(source, options: Options) -> PSLG:
     return inputs.read_mesh(source) if options.refine else inputs.read(source)
 
 
-def run(source, options: Options, *, size=None, unsuitable=None) -> tuple[Grid, Report]:
+def run(source, options: Options, *, size=None, unsuitable=None, progress=None) -> tuple[Grid, Report]:
     """Run the pipeline on ``source`` (see read_input) with ``options``; return the grid and a report.
 
     size: a mesh-size function h(x, y) (or a number): triangles are refined until their
@@ -122,8 +122,10 @@ def run(source, options: Options, *, size=None, unsuitable=None) -> tuple[Grid, 
     unsuitable: Triangle's -u test as a Python callable unsuitable(p0, p1, p2, area) on
     arrays ((m, 2), (m, 2), (m, 2), (m,)) returning a bool array: flagged triangles are
     refined (their area bound halved, round after round) until none is flagged.
+    progress: None, or progress(steiner_points, seconds), called every half second while
+    the mesh is made (the CLI shows it; see pslg.constrained_delaunay).
     """
-    arrays, report = mesh(source, options, size=size, unsuitable=unsuitable)
+    arrays, report = mesh(source, options, size=size, unsuitable=unsuitable, progress=progress)
     grid = arrays.grid()
     if options.order == 2:
         grid._attach_second_order(second_order_mesh(arrays))
@@ -141,7 +143,7 @@ def second_order_mesh(arrays: MeshArrays):
 
 
 def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: bool = True,
-         triangle_layout: bool = False) -> tuple[MeshArrays, Report | None]:
+         triangle_layout: bool = False, progress=None) -> tuple[MeshArrays, Report | None]:
     """As run, but the mesh as fresh arrays (no Grid); without with_report, no Report
     (None: the stage timings and counts cost a microsecond, noticeable on small inputs).
     triangle_layout: where the PSLG pipeline makes the mesh, its index and marker arrays
@@ -162,9 +164,9 @@ def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: b
         raise OptionsError("-u needs a test: pass unsuitable=callable (Python API) to triangulate")
     refinement = _refinement(options, size, data.points)
     if options.pslg or refinement is not None or unsuitable is not None:
-        arrays = _run_pslg(data, options, report, refinement, triangle_layout)
+        arrays = _run_pslg(data, options, report, refinement, triangle_layout, progress)
         if unsuitable is not None:
-            arrays = _refine_until_suitable(arrays, options, report, unsuitable, size)
+            arrays = _refine_until_suitable(arrays, options, report, unsuitable, size, progress)
     else:
         arrays = _run_points(data, options, report)  # (int64: triangle_layout is the pipeline's)
     if report is not None:
@@ -252,9 +254,6 @@ def _run_points(data: PSLG, options: Options, report: Report | None) -> MeshArra
                    data.point_attributes.copy(), duplicate_of < 0, None)
 
 
-# The CLI installs a callback here to show refinement progress (off with -Q).
-PROGRESS: dict = {}
-
 SIZE_GRID = 256  # samples per side of the background grid a size function is read on
 
 
@@ -331,7 +330,7 @@ MAX_USER_ROUNDS = 60  # halvings of the area bound for -u; 2**-60 of a triangle 
 
 
 def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report | None, unsuitable,
-                           size) -> MeshArrays:
+                           size, progress) -> MeshArrays:
     """-u: refine the triangles the user's test flags, round by round (-r with halved
     per-triangle areas), until none is flagged."""
     for rounds in range(MAX_USER_ROUNDS):
@@ -356,21 +355,21 @@ def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report | 
             source["triangle_attributes"] = mesh.cell_attributes[:, :1]
         sub = options.replace(refine=True, pslg=True, area_constraints_from_input=True)
         data = inputs.read_mesh(source)
-        mesh = _run_pslg(data, sub, report, _refinement(sub, size, data.points))
+        mesh = _run_pslg(data, sub, report, _refinement(sub, size, data.points), progress=progress)
     warnings.warn(f"-u: triangles still flagged after {MAX_USER_ROUNDS} rounds of refinement",
                   RefinementWarning, stacklevel=3)
     return mesh
 
 
 def _run_pslg(data: PSLG, options: Options, report: Report | None, refinement: Refinement | None,
-              triangle_layout: bool = False) -> MeshArrays:
+              triangle_layout: bool = False, progress=None) -> MeshArrays:
     t1 = time.perf_counter()
     if not options.pslg:
         # a point set: mesh its convex hull, whose edges act as segments (Triangle's rule)
         data = data.without_constraints()
     res = constrained_delaunay(data, convex_hull=options.convex_hull or not options.pslg,
                                ignore_holes=options.ignore_holes, refinement=refinement,
-                               progress=PROGRESS.get("callback"), triangle_layout=triangle_layout)
+                               progress=progress, triangle_layout=triangle_layout)
     if report is not None:
         counts = report.counts
         if refinement is not None:
@@ -416,7 +415,7 @@ def _finish(options, points, cells, neighbors, bfaces, bface_regions, markers, a
 
 
 def triangulate(source, switches: str | Sequence[str] | Options = "", *, size=None, unsuitable=None,
-                **options: Any) -> Grid:
+                progress: Callable[[int, float], object] | None = None, **options: Any) -> Grid:
     """Triangulate ``source`` with Triangle-style ``switches``.
 
     Parameters
@@ -433,6 +432,10 @@ def triangulate(source, switches: str | Sequence[str] | Options = "", *, size=No
         Mesh-size function h(x, y), vectorised (a priori local refinement).
     unsuitable : callable, optional
         Triangle's triunsuitable as a Python callable on arrays (see :func:`run`).
+    progress : callable, optional
+        ``progress(steiner_points, seconds)``, called every half second while the mesh
+        is made (the kernels then run in a worker thread); an exception it raises, such
+        as KeyboardInterrupt, stops meshing and reaches the caller.
     **options
         Fields of :class:`~delmesh.Options` by name, overriding the switches
         (``triangulate(pts, jettison_unused=True)``).
@@ -462,5 +465,5 @@ def triangulate(source, switches: str | Sequence[str] | Options = "", *, size=No
     DuplicatePointsWarning
         Exact duplicate vertices were merged into their first occurrence.
     """
-    grid, _ = run(source, make_options(switches, **options), size=size, unsuitable=unsuitable)
+    grid, _ = run(source, make_options(switches, **options), size=size, unsuitable=unsuitable, progress=progress)
     return grid

@@ -131,7 +131,7 @@ def _run_with_progress(kernel, progress, args):
             worker.join(0.5)
             if worker.is_alive():
                 progress(int(flags[0]), time.perf_counter() - started)
-    except KeyboardInterrupt:
+    except BaseException:  # Ctrl-C, or the callback raised: the kernel is asked to stop first
         flags[1] = 1
         worker.join()
         raise
