@@ -68,6 +68,12 @@ EQUILATERAL_AREA = math.sqrt(3.0) / 4.0  # times h**2: the area bound of a size 
 # triangles at -pq30 (1.08x at 105).
 SHELL_CORNER = math.radians(105.0)
 ACUTE_CORNER = math.radians(60.0)  # a whole segment, between two input vertices: only next to corners below this
+# Splits on a segment piece with an end at a corner below THIN_WEDGE are at dyadic distances
+# from that end all along it (_segment_split_point). Only for thin wedges: there midpoint
+# splits on the two sides cascaded (1e-4 rad: 44,668 triangles, 1e-6: the safety budget),
+# while at wider corners the dyadic splits left crossings of lattice segments next to a
+# segment unsplit (-pq33D not conforming, 7367 triangles where 758 do; a 9.6 degree corner).
+THIN_WEDGE = math.radians(1.0)
 # Without encroachment checks (area bounds alone), a Steiner point that sees a subsegment
 # of its triangle at 150 degrees or more (its diametral lens of cos(60 degrees)) splits
 # that subsegment instead: inserted, a point on or next to a segment left slivers whose
@@ -1245,9 +1251,9 @@ def _segment_split_point(points, u, v, corner_angle, n_input, unit, x, y):
     apex = -1
     other = -1
     dyadic = False
-    # the piece's acute end, if it has one (the more acute)
+    # the piece's end at a thin wedge, if it has one (the more acute)
     acute = -1
-    if x >= 0 and y >= 0 and x < n_input and y < n_input and min(corner_angle[x], corner_angle[y]) < ACUTE_CORNER:
+    if x >= 0 and y >= 0 and x < n_input and y < n_input and min(corner_angle[x], corner_angle[y]) < THIN_WEDGE:
         acute = x if corner_angle[x] <= corner_angle[y] else y
     if u < n_input and v < n_input:
         if min(corner_angle[u], corner_angle[v]) < ACUTE_CORNER:
