@@ -974,3 +974,22 @@ def test_compile_command_runs_every_group(capsys):
     n = len(cli._compile_jobs())
     assert all(f"[{i}/{n}]" in err for i in range(1, n + 1)) and "kernels ready" in err
     assert cli.main(["--compile", "extra"]) == cli.EXIT_USAGE
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["show", "x.1", "--dpi"], "--dpi needs a value"),
+    (["show", "x.1", "--dpi=nan"], "--dpi: expected a positive number, got 'nan'"),
+    (["show", "x.1", "--voronoi=all"], "--voronoi: expected one of full, restricted, got 'all'"),
+    (["show", "x.1", "y.1"], "show: expected one input, got 2 (x.1 y.1)"),
+    (["show", "x.1", "-Q"], "show: unknown option -Q"),
+    (["improve", "x.1", "--tol", "inf"], "--tol: expected a number >= 0, got 'inf'"),
+    (["improve", "x.1", "--iterations=1.5"], "--iterations: expected an integer >= 0, got '1.5'"),
+    (["improve", "x.1", "--method", "smooth"], "--method: expected odt, cvt or laplace, got 'smooth'"),
+    (["improve"], "improve: expected one input, got 0 ()"),
+    (["improve", "x.1", "--voronoi"], "improve: unknown option --voronoi"),
+])
+def test_show_and_improve_refuse_bad_arguments_by_the_same_rules(argv, message, capsys):
+    """One parser for both subcommands: a usage error (exit 2) with the message, before
+    any file is read."""
+    assert cli.main(argv) == 2
+    assert f"delmesh: error: {message}\n" in capsys.readouterr().err

@@ -12,7 +12,7 @@ import os
 import sys
 import time
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 
 from .errors import DelmeshError, InvalidInputError, OptionsError
 from .options import SWITCH_HELP, Options
@@ -431,58 +431,97 @@ def _show_grid(stem: str):
     return grid, node.first_index
 
 
+def _parse_subcommand(argv: Sequence[str], command: str, valued: Sequence[str], flags: Sequence[str],
+                      optional: Mapping[str, tuple[str, ...]] | None = None):
+    """The arguments of ``delmesh show`` and ``delmesh improve``: (inputs, values, flags
+    given), or None for -h/--help. valued: options that take a value (``--name value``
+    or ``--name=value``); flags: options without one; optional: options whose value may
+    be left out (``--voronoi [full|restricted]``; the first choice when it is).
+    Raises OptionsError for a missing value, a bad optional value or an unknown option."""
+    optional = optional or {}
+    inputs: list[str] = []
+    values: dict[str, str] = {}
+    given: set[str] = set()
+    i = 0
+    while i < len(argv):
+        arg = argv[i]
+        i += 1
+        if arg in ("-h", "--help"):
+            return None
+        name, eq, inline = arg.partition("=")
+        if name in valued:
+            if eq:
+                values[name] = inline
+            elif i < len(argv):
+                values[name] = argv[i]
+                i += 1
+            else:
+                raise OptionsError(f"{name} needs a value")
+        elif name in optional:
+            choices = optional[name]
+            if eq:
+                if inline not in choices:
+                    raise OptionsError(f"{name}: expected one of {', '.join(choices)}, got {inline!r}")
+                values[name] = inline
+            elif i < len(argv) and argv[i] in choices:
+                values[name] = argv[i]
+                i += 1
+            else:
+                values[name] = choices[0]
+        elif arg in flags:
+            given.add(arg)
+        elif arg.startswith("-") and len(arg) > 1:
+            raise OptionsError(f"{command}: unknown option {arg}")
+        else:
+            inputs.append(arg)
+    if len(inputs) != 1:
+        raise OptionsError(f"{command}: expected one input, got {len(inputs)} ({' '.join(inputs)})")
+    return inputs, values, given
+
+
+def _number(name: str, value: str, convert, valid) -> float:
+    """value converted, or OptionsError naming the option (valid: the test it must pass)."""
+    try:
+        number = convert(value)
+    except ValueError:
+        number = None
+    if number is None or not valid(number):
+        raise OptionsError(f"{name}: expected {valid.__doc__}, got {value!r}")
+    return number
+
+
+def _positive_dpi(x) -> bool:
+    """a positive number"""
+    return 0 < x <= 10000
+
+
+def _count(x) -> bool:
+    """an integer >= 0"""
+    return x >= 0
+
+
+def _tolerance(x) -> bool:
+    """a number >= 0"""
+    return 0 <= x < float("inf")
+
+
 def show_main(argv: Sequence[str]) -> int:
     """``delmesh show x.1 [-o out.png|out.svg] [--voronoi [full|restricted]] [--numbers]``:
     draw Triangle output files (x.1.node, x.1.ele, x.1.poly if present) into a PNG, SVG
     or PDF."""
     argv = list(argv)
-    inputs, output, flags, dpi, title = [], None, set(), 150.0, None
-    voronoi: str | bool = False
-    i = 0
     try:
-        while i < len(argv):
-            arg = argv[i]
-            if arg in ("-h", "--help"):
-                print(SHOW_USAGE)
-                print(SHOW_HELP)
-                return EXIT_OK
-            if arg in ("-o", "--output", "--dpi", "--title"):
-                if i + 1 >= len(argv):
-                    raise OptionsError(f"{arg} needs a value")
-                value = argv[i + 1]
-                if arg == "--dpi":
-                    try:
-                        dpi = float(value)
-                    except ValueError:
-                        dpi = float("nan")
-                    if not dpi > 0 or dpi > 10000:
-                        raise OptionsError(f"--dpi: expected a positive number, got {value!r}")
-                elif arg == "--title":
-                    title = value
-                else:
-                    output = value
-                i += 2
-                continue
-            if arg.startswith("--output="):
-                output = arg.split("=", 1)[1]
-            elif arg == "--voronoi":
-                voronoi = "full"
-                if i + 1 < len(argv) and argv[i + 1] in _SHOW_VORONOI:
-                    voronoi = argv[i + 1]
-                    i += 1
-            elif arg.startswith("--voronoi="):
-                voronoi = arg.split("=", 1)[1]
-                if voronoi not in _SHOW_VORONOI:
-                    raise OptionsError(f"--voronoi: expected one of {', '.join(_SHOW_VORONOI)}, got {voronoi!r}")
-            elif arg in ("--numbers", "--cell-numbers"):
-                flags.add(arg)
-            elif arg.startswith("-") and len(arg) > 1:
-                raise OptionsError(f"show: unknown option {arg}")
-            else:
-                inputs.append(arg)
-            i += 1
-        if len(inputs) != 1:
-            raise OptionsError(f"show: expected one input, got {len(inputs)} ({' '.join(inputs)})")
+        parsed = _parse_subcommand(argv, "show", valued=("-o", "--output", "--dpi", "--title"),
+                                   flags=("--numbers", "--cell-numbers"), optional={"--voronoi": _SHOW_VORONOI})
+        if parsed is None:
+            print(SHOW_USAGE)
+            print(SHOW_HELP)
+            return EXIT_OK
+        inputs, values, flags = parsed
+        output = values.get("-o", values.get("--output"))
+        title = values.get("--title")
+        voronoi: str | bool = values.get("--voronoi", False)
+        dpi = _number("--dpi", values["--dpi"], float, _positive_dpi) if "--dpi" in values else 150.0
         stem = inputs[0]
         if os.path.splitext(stem)[1] in (".node", ".ele", ".poly"):
             stem = os.path.splitext(stem)[0]
@@ -565,58 +604,20 @@ def improve_main(argv: Sequence[str]) -> int:
     """``delmesh improve x.1 [--method M] [--iterations N] [--slide] [--tol T] [-Q] [-V]``:
     read x.1.node/.ele(/.poly), improve the mesh with ``delmesh.improve``, write x.2."""
     argv = list(argv)
-    inputs: list[str] = []
-    method, iterations, tol, slide, quiet, verbose = "odt", 20, 1e-3, False, False, False
-    i = 0
     try:
-        while i < len(argv):
-            arg = argv[i]
-            if arg in ("-h", "--help"):
-                print(IMPROVE_USAGE)
-                print(IMPROVE_HELP)
-                return EXIT_OK
-            name, eq, inline = arg.partition("=")
-            if name in ("--method", "--iterations", "--tol"):
-                if eq:
-                    value = inline
-                    i += 1
-                elif i + 1 < len(argv):
-                    value = argv[i + 1]
-                    i += 2
-                else:
-                    raise OptionsError(f"{name} needs a value")
-                if name == "--method":
-                    if value.lower() not in ("odt", "cvt", "laplace"):
-                        raise OptionsError(f"--method: expected odt, cvt or laplace, got {value!r}")
-                    method = value.lower()
-                elif name == "--iterations":
-                    try:
-                        iterations = int(value)
-                    except ValueError:
-                        iterations = -1
-                    if iterations < 0:
-                        raise OptionsError(f"--iterations: expected an integer >= 0, got {value!r}")
-                else:
-                    try:
-                        tol = float(value)
-                    except ValueError:
-                        tol = float("nan")
-                    if not tol >= 0 or tol == float("inf"):
-                        raise OptionsError(f"--tol: expected a number >= 0, got {value!r}")
-                continue
-            if arg == "--slide":
-                slide = True
-            elif arg == "-Q":
-                quiet = True
-            elif arg == "-V":
-                verbose = True
-            elif arg.startswith("-") and len(arg) > 1:
-                raise OptionsError(f"improve: unknown option {arg}")
-            else:
-                inputs.append(arg)
-            i += 1
-        if len(inputs) != 1:
-            raise OptionsError(f"improve: expected one input, got {len(inputs)} ({' '.join(inputs)})")
+        parsed = _parse_subcommand(argv, "improve", valued=("--method", "--iterations", "--tol"),
+                                   flags=("--slide", "-Q", "-V"))
+        if parsed is None:
+            print(IMPROVE_USAGE)
+            print(IMPROVE_HELP)
+            return EXIT_OK
+        inputs, values, flags = parsed
+        method = values.get("--method", "odt").lower()
+        if method not in ("odt", "cvt", "laplace"):
+            raise OptionsError(f"--method: expected odt, cvt or laplace, got {values['--method']!r}")
+        iterations = _number("--iterations", values["--iterations"], int, _count) if "--iterations" in values else 20
+        tol = _number("--tol", values["--tol"], float, _tolerance) if "--tol" in values else 1e-3
+        slide, quiet, verbose = "--slide" in flags, "-Q" in flags, "-V" in flags
     except OptionsError as exc:
         print(f"delmesh: error: {exc}", file=sys.stderr)
         print(IMPROVE_USAGE, file=sys.stderr)
