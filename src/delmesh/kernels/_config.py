@@ -5,8 +5,8 @@ from ``__pycache__`` instead of recompiling (first-run compile is the slow part)
 never with ``fastmath``: the exact predicates rely on IEEE-754 round-to-nearest
 semantics and on the compiler not re-associating floating-point sums. The decorators
 make ``_engine.Kernel``s: numba is imported, and the dispatchers made, only when a
-kernel is first run compiled (_engine's rule); what needs numba is in
-``_when_numba_is_imported``.
+kernel is first run compiled (_engine's rule), so what needs numba imports it inside
+(``_prepare``, ``_listen_for_compilations``, ``_stack_empty_intrinsic``).
 """
 import logging
 
@@ -23,7 +23,7 @@ JIT_OPTIONS = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
 COMPILE_NOTICE = ("compiling delmesh's kernels for this machine, once (up to a minute or two; later "
                   "processes load them from numba's cache, and `delmesh --compile` compiles them all)")
 log = logging.getLogger("delmesh")
-_compile_notice = {"said": False}
+_compile_notice = {"said": False, "listening": False}  # (a dict: set from inside functions)
 
 
 def _prepare(dispatcher) -> None:
@@ -44,7 +44,7 @@ def _prepare(dispatcher) -> None:
         return typed(tuple(types.unliteral(a) for a in args), {k: types.unliteral(v) for k, v in kws.items()})
 
     dispatcher.get_call_template = get_call_template
-    if not _compile_notice.get("listening"):
+    if not _compile_notice["listening"]:
         _compile_notice["listening"] = True
         _listen_for_compilations()
 

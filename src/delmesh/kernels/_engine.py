@@ -114,9 +114,10 @@ class Kernel:
         functools.update_wrapper(self, py_func)
 
     def __call__(self, *args):
+        # (the common case first, the compiled code at hand: ~0.3 us over numba's own call)
         dispatcher = self.dispatcher
         if dispatcher is not None and (_mode == COMPILED or (dispatcher.overloads and _mode == AUTO)):
-            return _numba_call(dispatcher, *args)  # (the common case first: ~0.1 us)
+            return _numba_call(dispatcher, *args)
         return _call(self, args)
 
     def __getattr__(self, name):
@@ -132,6 +133,7 @@ _kernels: list[Kernel] = []
 _kernel_modules: set[str] = set()
 _dispatcher_type = None  # the dispatchers' class, once numba is imported
 _stand_ins: dict = {}  # id(Python stand-in) -> (stand-in, factory of its compiled version)
+_compiled_versions: dict = {}  # id(Python stand-in) -> its compiled version, once numba is imported
 _compiled_stand_ins: dict = {}  # id(compiled version) -> its Python stand-in
 
 
@@ -209,9 +211,9 @@ def _interpreted_or_compiled(kernel: Kernel, args):
     saved = None if strict else [a.copy() for a in arrays]
     call = list(args)
     if kernel.polls is not None:
-        progress = call[kernel.polls].view(_Deadline)
-        progress.stop_at = float("inf") if strict else time.perf_counter() + INTERPRETED_DEADLINE
-        call[kernel.polls] = progress
+        deadline = call[kernel.polls].view(_Deadline)
+        deadline.stop_at = float("inf") if strict else time.perf_counter() + INTERPRETED_DEADLINE
+        call[kernel.polls] = deadline
     started = time.perf_counter()
     try:
         with np.errstate(all="ignore"):  # numba's numpy error model: inf and NaN, silently
@@ -249,7 +251,7 @@ def _use_numba() -> None:
         from numba.core.registry import CPUDispatcher
 
         _numba_call = CPUDispatcher.__call__  # (numba's own call, bypassing the subclass's)
-        def call(self, *args):
+        def call(self, *args):  # (Kernel.__call__'s fast path again: delegating to it cost 0.25 us a call)
             if _mode == COMPILED or (self.overloads and _mode == AUTO):
                 return _numba_call(self, *args)
             return _call(self.kernel, args)
@@ -260,12 +262,9 @@ def _use_numba() -> None:
         for kernel in _kernels:
             if kernel.dispatcher is None:
                 _new_dispatcher(kernel)
-        for entry in list(_stand_ins.values()):
-            python_version, factory = entry
-            made = factory()
+        for key, (python_version, factory) in _stand_ins.items():
+            made = _compiled_versions[key] = factory()
             _compiled_stand_ins[id(made)] = python_version
-            entry += (made,)
-            _stand_ins[id(python_version)] = entry
         for name in _kernel_modules:
             module = sys.modules.get(name)
             if module is not None:
@@ -287,8 +286,8 @@ def _rebind_for_numba(module: types.ModuleType) -> None:
     for key, value in list(vars(module).items()):
         if isinstance(value, Kernel):
             setattr(module, key, compiled(value))
-        elif id(value) in _stand_ins and len(_stand_ins[id(value)]) == 3:
-            setattr(module, key, _stand_ins[id(value)][2])
+        elif id(value) in _compiled_versions:
+            setattr(module, key, _compiled_versions[id(value)])
 
 
 def _numba_call(dispatcher, *args):  # replaced by numba's own call in _use_numba
