@@ -12,6 +12,10 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import os
+import shutil
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 from unittest import mock
@@ -211,10 +215,6 @@ def test_a_polling_kernel_interpreted_past_its_deadline_is_stopped_and_rerun(mon
 def test_the_readme_command_needs_no_numba(tmp_path):
     """The README's first command, on a fresh process: interpreted, numba not imported,
     the same files as compiled."""
-    import shutil
-    import subprocess
-    import sys
-
     example = Path(__file__).resolve().parents[1] / "examples" / "sunflower_ring.poly"
     outputs = {}
     for rule in ("auto", "compiled"):
@@ -224,7 +224,7 @@ def test_the_readme_command_needs_no_numba(tmp_path):
         code = ("import sys; from delmesh import cli; "
                 "code = cli.main(['-pq30a0.01evnQ', 'sunflower_ring.poly']); "
                 "print('numba' in sys.modules); sys.exit(code)")
-        env = dict(__import__("os").environ, DELMESH_ENGINE=rule)
+        env = dict(os.environ, DELMESH_ENGINE=rule)
         done = subprocess.run([sys.executable, "-c", code], cwd=work, env=env, capture_output=True, text=True,
                               timeout=600)
         assert done.returncode == 0, done.stderr

@@ -479,30 +479,15 @@ def _parse_subcommand(argv: Sequence[str], command: str, valued: Sequence[str], 
     return inputs, values, given
 
 
-def _number(name: str, value: str, convert, valid) -> float:
-    """value converted, or OptionsError naming the option (valid: the test it must pass)."""
+def _number(name: str, value: str, convert, valid: Callable[[float], bool], expected: str) -> float:
+    """value converted, or OptionsError naming the option and what it expects."""
     try:
         number = convert(value)
     except ValueError:
         number = None
     if number is None or not valid(number):
-        raise OptionsError(f"{name}: expected {valid.__doc__}, got {value!r}")
+        raise OptionsError(f"{name}: expected {expected}, got {value!r}")
     return number
-
-
-def _positive_dpi(x) -> bool:
-    """a positive number"""
-    return 0 < x <= 10000
-
-
-def _count(x) -> bool:
-    """an integer >= 0"""
-    return x >= 0
-
-
-def _tolerance(x) -> bool:
-    """a number >= 0"""
-    return 0 <= x < float("inf")
 
 
 def show_main(argv: Sequence[str]) -> int:
@@ -521,7 +506,8 @@ def show_main(argv: Sequence[str]) -> int:
         output = values.get("-o", values.get("--output"))
         title = values.get("--title")
         voronoi: str | bool = values.get("--voronoi", False)
-        dpi = _number("--dpi", values["--dpi"], float, _positive_dpi) if "--dpi" in values else 150.0
+        dpi = (_number("--dpi", values["--dpi"], float, lambda x: 0 < x <= 10000, "a positive number")
+               if "--dpi" in values else 150.0)
         stem = inputs[0]
         if os.path.splitext(stem)[1] in (".node", ".ele", ".poly"):
             stem = os.path.splitext(stem)[0]
@@ -615,8 +601,10 @@ def improve_main(argv: Sequence[str]) -> int:
         method = values.get("--method", "odt").lower()
         if method not in ("odt", "cvt", "laplace"):
             raise OptionsError(f"--method: expected odt, cvt or laplace, got {values['--method']!r}")
-        iterations = _number("--iterations", values["--iterations"], int, _count) if "--iterations" in values else 20
-        tol = _number("--tol", values["--tol"], float, _tolerance) if "--tol" in values else 1e-3
+        iterations = (_number("--iterations", values["--iterations"], int, lambda x: x >= 0, "an integer >= 0")
+                      if "--iterations" in values else 20)
+        tol = (_number("--tol", values["--tol"], float, lambda x: 0 <= x < float("inf"), "a number >= 0")
+               if "--tol" in values else 1e-3)
         slide, quiet, verbose = "--slide" in flags, "-Q" in flags, "-V" in flags
     except OptionsError as exc:
         print(f"delmesh: error: {exc}", file=sys.stderr)
