@@ -1228,11 +1228,11 @@ def _segment_split_point(points, u, v, corner_angle, n_input, unit, x, y):
     Where both ends are input vertices, the shells are those of an acute one (below
     ACUTE_CORNER; the more acute), else the first split is the midpoint.
 
-    Between two Steiner points (or a Steiner point and a wide corner) on a piece with an
-    acute end: the coarsest dyadic multiple of ``unit`` (distance from that end) in the
-    middle half of the subsegment, which is the midpoint where both ends are on the
-    dyadic shells already. Then every split on the segments that meet at an acute
-    corner is at a distance from it that both agree on, wherever it is: with midpoints,
+    Between two Steiner points (or a Steiner point and a wider corner) on a piece with an
+    end at a thin wedge (below THIN_WEDGE): the coarsest dyadic multiple of ``unit``
+    (distance from that end) in the middle half of the subsegment, which is the midpoint
+    where both ends are on the dyadic shells already. Then every split on the segments
+    that meet at the wedge is at a distance from it that both agree on, wherever it is: with midpoints,
     a subsegment ending at the far end of a piece was halved at a distance from the
     corner that depended on the piece's length, and two pieces of different lengths
     kept vertices at mismatched distances all along them. Across a thin wedge each such
