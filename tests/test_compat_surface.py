@@ -715,42 +715,6 @@ tr.plot(ax2, **d)
 fig.tight_layout()
 plt.show()
 """,
-    "Triangle's A, quality mesh": """
-import matplotlib.pyplot as plt
-import delmesh.compat.triangle as tr
-
-A = tr.get_data('A')
-B = tr.triangulate(A, 'pq')
-tr.compare(plt, A, B)
-plt.show()
-""",
-    "Triangle's face with holes and its edges": """
-import matplotlib.pyplot as plt
-import delmesh.compat.triangle as tr
-
-face = tr.get_data('face')
-t = tr.triangulate(face, 'pe')
-tr.compare(plt, face, t)
-plt.show()
-""",
-    "Triangle's box, convex hull": """
-import matplotlib.pyplot as plt
-import delmesh.compat.triangle as tr
-
-box = tr.get_data('box')
-t = tr.triangulate(box, 'pc')
-tr.compare(plt, box, t)
-plt.show()
-""",
-    "Triangle's la, area bounds by region": """
-import matplotlib.pyplot as plt
-import delmesh.compat.triangle as tr
-
-la = tr.get_data('la')
-t = tr.triangulate(la, 'pqa')
-tr.compare(plt, la, t, figsize=(10, 3))
-plt.show()
-""",
     "Triangle's Voronoi sample": """
 import matplotlib.pyplot as plt
 import delmesh.compat.triangle as tr
@@ -771,6 +735,23 @@ tr.comparev(plt, t, r)
 plt.show()
 """,
 }
+
+# Triangle's own samples meshed and compared, one script each, all of the same form
+SAMPLE_SCRIPT = """
+import matplotlib.pyplot as plt
+import delmesh.compat.triangle as tr
+
+sample = tr.get_data('{sample}')
+t = tr.triangulate(sample, '{switches}')
+tr.compare(plt, sample, t{figsize})
+plt.show()
+"""
+for _name, _sample, _switches, _figsize in [
+        ("Triangle's A, quality mesh", "A", "pq", ""),
+        ("Triangle's face with holes and its edges", "face", "pe", ""),
+        ("Triangle's box, convex hull", "box", "pc", ""),
+        ("Triangle's la, area bounds by region", "la", "pqa", ", figsize=(10, 3)")]:
+    SCRIPTS[_name] = SAMPLE_SCRIPT.format(sample=_sample, switches=_switches, figsize=_figsize)
 
 USES_TRIANGLES_SAMPLES = {name for name in SCRIPTS if name.startswith("Triangle's")}
 
