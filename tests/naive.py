@@ -5,6 +5,7 @@ determinants below. Used to check delmesh's outputs independently of its predica
 """
 from __future__ import annotations
 
+import math
 from collections import Counter
 from fractions import Fraction
 
@@ -128,3 +129,94 @@ def brute_force_empty_circles(points, triangles) -> None:
     for a, b, c in np.asarray(triangles).tolist():
         for i, d in enumerate(P):
             assert incircle(P[a], P[b], P[c], d) <= 0, f"point {i} inside circumcircle of {(a, b, c)}"
+
+
+# ---------------------------------------------------------------------------
+# comparing triangulations whose rows come in another order
+# ---------------------------------------------------------------------------
+
+
+def tri_set(tris) -> set[tuple[int, ...]]:
+    """The triangles as a set of sorted vertex triples."""
+    return {tuple(sorted(t)) for t in np.asarray(tris).tolist()}
+
+
+def edge_set(edges) -> set[tuple[int, ...]]:
+    """The edges as a set of sorted vertex pairs."""
+    return {tuple(sorted(e)) for e in np.asarray(edges).tolist()}
+
+
+def edge_opposites(tris) -> dict[tuple[int, int], list[int]]:
+    """Sorted edge -> the vertices opposite it in the triangles that contain it."""
+    out: dict[tuple[int, int], list[int]] = {}
+    for t in np.asarray(tris).tolist():
+        for j in range(3):
+            out.setdefault(tuple(sorted((t[(j + 1) % 3], t[(j + 2) % 3]))), []).append(t[j])
+    return out
+
+
+def hull_edges(tris) -> set[tuple[int, int]]:
+    """The edges of only one triangle: the boundary."""
+    return {e for e, opp in edge_opposites(tris).items() if len(opp) == 1}
+
+
+def _interior_edge_incircles(points, tris, segments):
+    """For each interior edge that is not a segment: the exact incircle determinant of
+    one of its triangles and the other's apex (> 0: not locally Delaunay, 0: the two
+    triangles are cocircular)."""
+    P = exact_points(points)
+    constrained = edge_set(segments) if len(segments) else set()
+    for (a, b), opp in edge_opposites(tris).items():
+        assert len(opp) <= 2, f"edge {(a, b)} is in more than two triangles"
+        if len(opp) == 2 and (a, b) not in constrained:
+            c, d = opp
+            pa, pb = (P[a], P[b]) if orient(P[a], P[b], P[c]) > 0 else (P[b], P[a])
+            yield (a, b), incircle(pa, pb, P[c], P[d])
+
+
+def assert_locally_delaunay(points, tris, segments=()) -> None:
+    """Assert CCW triangles and every interior edge that is not one of ``segments``
+    locally Delaunay, exactly: a Delaunay (constrained Delaunay) triangulation."""
+    P = exact_points(points)
+    for t in np.asarray(tris).tolist():
+        assert orient(P[t[0]], P[t[1]], P[t[2]]) > 0, f"triangle {t} is not counterclockwise"
+    for edge, det in _interior_edge_incircles(points, tris, segments):
+        assert det <= 0, f"edge {edge} is not locally Delaunay"
+
+
+def is_unique_delaunay(points, tris, segments=()) -> bool:
+    """True when every interior edge that is not one of ``segments`` is strictly locally
+    Delaunay (no cocircular quadrilateral): then the Delaunay (constrained Delaunay)
+    triangulation of the input is unique and another mesher must give the same one."""
+    return all(det < 0 for _, det in _interior_edge_incircles(points, tris, segments))
+
+
+def circumcenter(a, b, c) -> tuple[float, float]:
+    """The circumcentre of abc, computed exactly and rounded once."""
+    ax, ay = map(Fraction, a)
+    bx, by = Fraction(b[0]) - ax, Fraction(b[1]) - ay
+    cx, cy = Fraction(c[0]) - ax, Fraction(c[1]) - ay
+    d = 2 * (bx * cy - by * cx)
+    ux = (cy * (bx * bx + by * by) - by * (cx * cx + cy * cy)) / d
+    uy = (bx * (cx * cx + cy * cy) - cx * (bx * bx + by * by)) / d
+    return float(ax + ux), float(ay + uy)
+
+
+def close(p, q, tol=1e-9) -> bool:
+    """p and q within tol, relative to their magnitude (absolute below 1)."""
+    scale = max(1.0, *map(abs, p), *map(abs, q))
+    return math.hypot(p[0] - q[0], p[1] - q[1]) <= tol * scale
+
+
+def match_points(ours, theirs, tol=1e-9) -> list[int]:
+    """For each row of ours, the index of the row of theirs at the same place; asserts
+    that this is a bijection."""
+    ours, theirs = np.asarray(ours), np.asarray(theirs)
+    assert ours.shape == theirs.shape
+    mapping = []
+    for p in ours:
+        k = int(np.argmin(np.hypot(*(theirs - p).T)))
+        assert close(p, theirs[k], tol), f"no counterpart for {p.tolist()}"
+        mapping.append(k)
+    assert sorted(mapping) == list(range(len(theirs))), "the point sets differ"
+    return mapping

@@ -1,7 +1,8 @@
 """Mesh property checks (delmesh.checks) against a slow exact reference in this file.
 
 The reference below uses only fractions.Fraction (every float64 is a rational, so the
-arithmetic is exact) and obvious brute-force loops; it shares no code with delmesh.
+arithmetic is exact; the determinants are tests/naive.py's) and obvious brute-force
+loops; it shares no code with delmesh.
 Overlaps are decided there by clipping one triangle with the other and measuring
 the area of the intersection, an independent criterion from the separating-edge
 test delmesh uses.
@@ -21,32 +22,15 @@ import delmesh
 from delmesh import Grid, InvalidInputError
 from delmesh import checks as C
 from delmesh.kernels.checks import dot_sign
+from naive import exact_points, incircle, orient
 
 # ======================================================================
 # the exact reference
 # ======================================================================
 
 
-def _xp(points):
-    return [(Fraction(float(x)), Fraction(float(y))) for x, y in np.asarray(points, float)]
-
-
-def r_orient(a, b, c):
-    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-
-
 def r_dot(a, b, w):
     return (a[0] - w[0]) * (b[0] - w[0]) + (a[1] - w[1]) * (b[1] - w[1])
-
-
-def r_incircle(a, b, c, d):
-    """> 0 iff d strictly inside the circle through the CCW triangle abc."""
-    m = []
-    for p in (a, b, c):
-        dx, dy = p[0] - d[0], p[1] - d[1]
-        m.append((dx, dy, dx * dx + dy * dy))
-    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = m
-    return a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
 
 
 def r_local_edges(cell):
@@ -71,7 +55,7 @@ def r_clip_area2(P, Q):
         new = []
         for k in range(len(poly)):
             cur, nxt = poly[k], poly[(k + 1) % len(poly)]
-            oc, on = r_orient(a, b, cur), r_orient(a, b, nxt)
+            oc, on = orient(a, b, cur), orient(a, b, nxt)
             if oc >= 0:
                 new.append(cur)
             if (oc > 0 > on) or (oc < 0 < on):
@@ -80,16 +64,16 @@ def r_clip_area2(P, Q):
         poly = new
         if len(poly) < 3:
             return Fraction(0)
-    return sum((r_orient(poly[0], poly[i], poly[i + 1]) for i in range(1, len(poly) - 1)), Fraction(0))
+    return sum((orient(poly[0], poly[i], poly[i + 1]) for i in range(1, len(poly) - 1)), Fraction(0))
 
 
 def ref_admissibility(points, cells):
-    P = _xp(points)
+    P = exact_points(points)
     cells = [tuple(c) for c in np.asarray(cells).tolist()]
-    orient = [r_orient(P[a], P[b], P[c]) for a, b, c in cells]
+    signed_areas = [orient(P[a], P[b], P[c]) for a, b, c in cells]
     out = {
-        "inverted": {t for t, o in enumerate(orient) if o < 0},
-        "degenerate": {t for t, o in enumerate(orient) if o == 0},
+        "inverted": {t for t, o in enumerate(signed_areas) if o < 0},
+        "degenerate": {t for t, o in enumerate(signed_areas) if o == 0},
     }
     first = {}
     dups = set()
@@ -115,17 +99,17 @@ def ref_admissibility(points, cells):
             if v in c:
                 continue
             for j, a, b in r_local_edges(c):
-                if r_orient(P[a], P[b], P[v]) == 0 and r_dot(P[a], P[b], P[v]) < 0:
+                if orient(P[a], P[b], P[v]) == 0 and r_dot(P[a], P[b], P[v]) < 0:
                     key = (v, frozenset((a, b)))
                     if key not in best or best[key][0] > t:
                         best[key] = (t, j)
     out["hanging_nodes"] = {(v, t, j) for (v, _), (t, j) in best.items()}
     ccw = []
-    for (a, b, c), o in zip(cells, orient):
+    for (a, b, c), o in zip(cells, signed_areas):
         ccw.append((P[a], P[b], P[c]) if o > 0 else (P[a], P[c], P[b]))
     over = set()
     for s, t in itertools.combinations(range(len(cells)), 2):
-        if orient[s] != 0 and orient[t] != 0 and r_clip_area2(ccw[s], ccw[t]) > 0:
+        if signed_areas[s] != 0 and signed_areas[t] != 0 and r_clip_area2(ccw[s], ccw[t]) > 0:
             over.add((s, t))
     out["overlapping_cells"] = over
     groups = defaultdict(list)
@@ -137,7 +121,7 @@ def ref_admissibility(points, cells):
 
 def ref_delaunay(points, cells, exempt=()):
     """Rows (t, j), t the lower cell, of interior non-exempt edges not locally Delaunay."""
-    P = _xp(points)
+    P = exact_points(points)
     cells = np.asarray(cells).tolist()
     exempt = {frozenset(map(int, e)) for e in exempt}
     bad = set()
@@ -147,23 +131,23 @@ def ref_delaunay(points, cells, exempt=()):
         (t, j), (u, i) = sorted(sides)
         a, b, c = cells[t]
         w = cells[u][i]
-        if r_incircle(P[a], P[b], P[c], P[w]) > 0:
+        if incircle(P[a], P[b], P[c], P[w]) > 0:
             bad.add((t, j))
     return bad
 
 
 def ref_globally_delaunay(points, cells):
     """No point strictly inside any cell's circumcircle (brute force)."""
-    P = _xp(points)
+    P = exact_points(points)
     for a, b, c in np.asarray(cells).tolist():
         for v in range(len(P)):
-            if r_incircle(P[a], P[b], P[c], P[v]) > 0:
+            if incircle(P[a], P[b], P[c], P[v]) > 0:
                 return False
     return True
 
 
 def ref_angle_signs(points, cells):
-    P = _xp(points)
+    P = exact_points(points)
     out = []
     for cell in np.asarray(cells).tolist():
         row = []
@@ -231,8 +215,8 @@ def assert_all_match(grid):
     assert_boundary_conforming_matches(grid)
     signs = ref_angle_signs(grid.points, grid.cells)
     assert C.angle_signs(grid).tolist() == signs
-    P = _xp(grid.points)
-    degenerate = {t for t, (a, b, c) in enumerate(grid.cells.tolist()) if r_orient(P[a], P[b], P[c]) == 0}
+    P = exact_points(grid.points)
+    degenerate = {t for t, (a, b, c) in enumerate(grid.cells.tolist()) if orient(P[a], P[b], P[c]) == 0}
     assert rows(C.acute_offenders(grid)) == {t for t, s in enumerate(signs) if min(s) <= 0} | degenerate
     assert rows(C.weakly_acute_offenders(grid)) == {t for t, s in enumerate(signs) if min(s) < 0} | degenerate
     return C.check_all(grid)
@@ -526,13 +510,13 @@ def test_tensor_grids(x, y):
     assert not summary["acute"]["ok"]
     assert summary["acute"]["count"] == g.n_cells  # every cell has its right angle
     # every rectangle is a cocircular quadruple: the diagonal is exactly neutral
-    P = _xp(g.points)
+    P = exact_points(g.points)
     zero = 0
     for e, sides in r_edge_cells(g.cells.tolist()).items():
         if len(sides) == 2:
             (t, j), (u, i) = sides
             a, b, c = g.cells[t].tolist()
-            zero += r_incircle(P[a], P[b], P[c], P[int(g.cells[u][i])]) == 0
+            zero += incircle(P[a], P[b], P[c], P[int(g.cells[u][i])]) == 0
     assert zero >= (len(x) - 1) * (len(y) - 1)
     lines = C.format_summary(summary)
     assert any("acute: no" in s for s in lines) and any("Delaunay: yes" in s for s in lines)
@@ -559,13 +543,13 @@ def test_random_delaunay_then_flip(seed):
     summary = assert_all_match(g)
     assert summary["admissible"]["ok"] and summary["delaunay"]["ok"]
     # flip an interior edge whose quadrilateral is convex
-    P = _xp(pts)
+    P = exact_points(pts)
     nb = g.neighbors
     for t, j in itertools.product(range(g.n_cells), range(3)):
         if nb[t, j] < 0:
             continue
         new = flip(g.cells, t, j, nb)
-        if all(r_orient(*(P[v] for v in new[s])) > 0 for s in (t, nb[t, j])):
+        if all(orient(*(P[v] for v in new[s])) > 0 for s in (t, nb[t, j])):
             break
     bad = Grid(points=pts, cells=new)
     off = C.delaunay_offenders(bad)
@@ -600,8 +584,8 @@ coords = st.integers(min_value=-4, max_value=4).map(float)
 def test_property_triangulations_agree_with_reference(pts):
     pts = np.array(pts)
     # skip collinear sets (no triangles)
-    P = _xp(pts)
-    if all(r_orient(P[0], P[1], P[k]) == 0 for k in range(2, len(P))):
+    P = exact_points(pts)
+    if all(orient(P[0], P[1], P[k]) == 0 for k in range(2, len(P))):
         return
     g = delmesh.triangulate(pts)
     summary = assert_all_match(g)
@@ -641,7 +625,7 @@ def test_graded_mesh_and_stacked_copy():
     sub = g.cells[:40]
     both = Grid(points=np.vstack([pts, pts * 0.7 + 0.01]), cells=np.vstack([g.cells, sub + n]))
     got = rows(C.admissibility_offenders(both).overlapping_cells)
-    P = _xp(both.points)
+    P = exact_points(both.points)
     cells = both.cells.tolist()
     lo = both.points[both.cells].min(axis=1)
     hi = both.points[both.cells].max(axis=1)
@@ -669,7 +653,7 @@ def test_dot_sign_against_fractions(c, shift, scale):
     c = [x * scale + shift for x in c]
     # push towards exact zero: w on the circle with diameter ab (nearly)
     a, b, w = (c[0], c[1]), (c[2], c[3]), (c[4], c[5])
-    ref = r_dot(*_xp([a, b, w]))
+    ref = r_dot(*exact_points([a, b, w]))
     assert dot_sign(a[0], a[1], b[0], b[1], w[0], w[1]) == (ref > 0) - (ref < 0)
 
 
@@ -687,7 +671,7 @@ def test_dot_sign_near_zero_cases():
                 wxk = np.nextafter(wxk, np.inf if k > 0 else -np.inf)
             for off in (0.0, 1e6, 2.0 ** 60):
                 args = (ax + off, ay + off, -ax + off, -ay + off, wxk + off, wy + off)
-                ref = r_dot(*_xp([args[0:2], args[2:4], args[4:6]]))
+                ref = r_dot(*exact_points([args[0:2], args[2:4], args[4:6]]))
                 assert dot_sign(*args) == (ref > 0) - (ref < 0)
     # huge and tiny magnitudes, coincident points
     assert dot_sign(1e300, 0.0, 0.0, 1e300, 0.0, 0.0) == 0

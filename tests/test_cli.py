@@ -12,7 +12,6 @@ import os
 import shutil
 import subprocess
 import sys
-from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,8 @@ import triangle as pypi_triangle
 from delmesh import cli
 from delmesh.cli import main
 from delmesh.io import triangle_files as tf
+from naive import (check_delaunay_triangulation, circumcenter, close, edge_opposites, edge_set, exact_points,
+                   hull_edges, is_unique_delaunay, match_points, orient, tri_set)
 
 DATA = Path(__file__).parent / "data"
 
@@ -29,121 +30,6 @@ DATA = Path(__file__).parent / "data"
 # one Delaunay triangulation is valid for them.
 SAMPLES = ["spiral", "dots", "diamond_02_00009", "ell", "bbox.1"]
 GENERAL_POSITION = ["spiral", "dots", "diamond_02_00009"]
-
-
-# ---------------------------------------------------------------------------
-# exact geometry
-# ---------------------------------------------------------------------------
-
-
-def orient(a, b, c) -> Fraction:
-    """Twice the signed area of abc, exactly (> 0: counterclockwise)."""
-    ax, ay = map(Fraction, a)
-    bx, by = map(Fraction, b)
-    cx, cy = map(Fraction, c)
-    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-
-
-def incircle(a, b, c, d) -> Fraction:
-    """> 0 iff d lies strictly inside the circle through the counterclockwise a, b, c."""
-    dx, dy = map(Fraction, d)
-    rows = []
-    for p in (a, b, c):
-        x, y = Fraction(p[0]) - dx, Fraction(p[1]) - dy
-        rows.append((x, y, x * x + y * y))
-    (a1, a2, a3), (b1, b2, b3), (c1, c2, c3) = rows
-    return a1 * (b2 * c3 - b3 * c2) - a2 * (b1 * c3 - b3 * c1) + a3 * (b1 * c2 - b2 * c1)
-
-
-def edge_opposites(tris) -> dict[tuple[int, int], list[int]]:
-    """sorted edge -> the vertices opposite it in the triangles that contain it."""
-    out: dict[tuple[int, int], list[int]] = {}
-    for t in np.asarray(tris).tolist():
-        for j in range(3):
-            e = tuple(sorted((t[(j + 1) % 3], t[(j + 2) % 3])))
-            out.setdefault(e, []).append(t[j])
-    return out
-
-
-def hull_edges(tris) -> set[tuple[int, int]]:
-    return {e for e, opp in edge_opposites(tris).items() if len(opp) == 1}
-
-
-def is_unique_delaunay(points, tris) -> bool:
-    """True when every interior edge is strictly locally Delaunay (no cocircular quad):
-    then the Delaunay triangulation of the points is unique."""
-    for (a, b), opp in edge_opposites(tris).items():
-        if len(opp) == 2:
-            c, d = opp
-            pa, pb = points[a], points[b]
-            if orient(pa, pb, points[c]) < 0:
-                pa, pb = pb, pa
-            if incircle(pa, pb, points[c], points[d]) >= 0:
-                return False
-    return True
-
-
-def assert_valid_delaunay(points, tris, used=None):
-    """tris is a Delaunay triangulation of points[used]: CCW, edge-manifold, convex
-    boundary, right count, and no point strictly inside any circumcircle."""
-    n_used = len(points) if used is None else len(used)
-    used = range(len(points)) if used is None else used
-    tris = np.asarray(tris)
-    for t in tris.tolist():
-        assert orient(points[t[0]], points[t[1]], points[t[2]]) > 0, f"triangle {t} is not counterclockwise"
-    opp = edge_opposites(tris)
-    assert all(len(o) <= 2 for o in opp.values()), "an edge is shared by more than two triangles"
-    hull = [e for e, o in opp.items() if len(o) == 1]
-    assert set(np.unique(tris).tolist()) == set(used), "not every vertex is used"
-    # Euler's formula for a triangulated convex polygon with h boundary vertices.
-    assert len(tris) == 2 * n_used - 2 - len(hull)
-    for a, b in hull:  # every point on the inner side of (or on) each boundary edge
-        (c,) = opp[(a, b)]
-        side = orient(points[a], points[b], points[c])
-        assert all(orient(points[a], points[b], points[v]) * side >= 0 for v in used)
-    for t in tris.tolist():  # empty circumcircles (brute force: small inputs only)
-        for v in used:
-            if v not in t:
-                assert incircle(points[t[0]], points[t[1]], points[t[2]], points[v]) <= 0, (
-                    f"vertex {v} lies inside the circumcircle of {t}"
-                )
-
-
-def tri_set(tris) -> set[tuple[int, ...]]:
-    return {tuple(sorted(t)) for t in np.asarray(tris).tolist()}
-
-
-def edge_set(edges) -> set[tuple[int, ...]]:
-    return {tuple(sorted(e)) for e in np.asarray(edges).tolist()}
-
-
-def circumcenter(a, b, c) -> tuple[float, float]:
-    ax, ay = map(Fraction, a)
-    bx, by = Fraction(b[0]) - ax, Fraction(b[1]) - ay
-    cx, cy = Fraction(c[0]) - ax, Fraction(c[1]) - ay
-    d = 2 * (bx * cy - by * cx)
-    ux = (cy * (bx * bx + by * by) - by * (cx * cx + cy * cy)) / d
-    uy = (bx * (cx * cx + cy * cy) - cx * (bx * bx + by * by)) / d
-    return float(ax + ux), float(ay + uy)
-
-
-def close(p, q, tol=1e-9) -> bool:
-    scale = max(1.0, abs(p[0]), abs(p[1]), abs(q[0]), abs(q[1]))
-    return math.hypot(p[0] - q[0], p[1] - q[1]) <= tol * scale
-
-
-def match_points(ours, theirs, tol=1e-9) -> list[int]:
-    """For each row of ours, the index of the row of theirs at the same place (a bijection)."""
-    ours, theirs = np.asarray(ours), np.asarray(theirs)
-    assert ours.shape == theirs.shape
-    mapping = []
-    for p in ours:
-        d = np.hypot(*(theirs - p).T)
-        k = int(np.argmin(d))
-        assert close(p, theirs[k], tol), f"no counterpart for {p.tolist()}"
-        mapping.append(k)
-    assert sorted(mapping) == list(range(len(theirs))), "the point sets differ"
-    return mapping
 
 
 # ---------------------------------------------------------------------------
@@ -230,15 +116,13 @@ def test_default_run_writes_the_delaunay_triangulation(tmp_path, capsys, name):
     ref = pypi(name)
     # Boundary markers: Triangle's rule (hull vertices marked 1 unless already marked).
     assert np.array_equal(nd.markers, ref["vertex_markers"].ravel())
-    points = nd.points.tolist()
-    for t in ele.triangles.tolist():
-        assert orient(points[t[0]], points[t[1]], points[t[2]]) > 0
+    points = nd.points
     assert len(ele.triangles) == len(ref["triangles"])
     if is_unique_delaunay(points, ref["triangles"]):
         assert tri_set(ele.triangles) == tri_set(ref["triangles"])
     else:
         assert name not in GENERAL_POSITION
-        assert_valid_delaunay(points, ele.triangles)
+    check_delaunay_triangulation(points, ele.triangles)
     assert str(len(ele.triangles)) in out
 
 
@@ -837,21 +721,6 @@ def test_failure_while_moving_files_into_place_writes_nothing(tmp_path, capsys, 
 # ---------------------------------------------------------------------------
 
 
-def is_unique_cdt(points, tris, segments) -> bool:
-    """Every interior edge that is not a segment is strictly locally Delaunay: the
-    constrained Delaunay triangulation is unique."""
-    constrained = edge_set(segments)
-    for (a, b), opp in edge_opposites(tris).items():
-        if len(opp) == 2 and (a, b) not in constrained:
-            c, d = opp
-            pa, pb = points[a], points[b]
-            if orient(pa, pb, points[c]) < 0:
-                pa, pb = pb, pa
-            if incircle(pa, pb, points[c], points[d]) >= 0:
-                return False
-    return True
-
-
 def test_pslg_run_matches_triangle(tmp_path, capsys):
     shutil.copy(DATA / "A.poly", tmp_path / "A.poly")
     status, _, err = run(tmp_path, "-p", "A", capsys=capsys)
@@ -866,10 +735,10 @@ def test_pslg_run_matches_triangle(tmp_path, capsys):
     ref = pypi_triangle.triangulate(pypi_triangle.load(str(DATA), "A"), "pQ")
     assert edge_set(poly.segments) == edge_set(ref["segments"])
     assert np.array_equal(nd.markers, ref["vertex_markers"].ravel())
-    pts = nd.points.tolist()
+    P = exact_points(nd.points)
     for t in ele.triangles.tolist():
-        assert orient(pts[t[0]], pts[t[1]], pts[t[2]]) > 0
-    assert is_unique_cdt(pts, ref["triangles"], ref["segments"])
+        assert orient(P[t[0]], P[t[1]], P[t[2]]) > 0
+    assert is_unique_delaunay(nd.points, ref["triangles"], ref["segments"])
     assert tri_set(ele.triangles) == tri_set(ref["triangles"])
 
 

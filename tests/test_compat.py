@@ -7,9 +7,7 @@ coordinates. PyPI triangle is never given duplicate vertices, NaNs or other bad 
 """
 from __future__ import annotations
 
-import math
 import warnings
-from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +16,8 @@ import triangle as pypi
 
 import delmesh
 import delmesh.compat.triangle as compat
-from naive import containing_triangle, triangle_areas
+from naive import (assert_locally_delaunay, close, containing_triangle, edge_opposites, edge_set, exact_points,
+                   is_unique_delaunay, match_points, orient, tri_set, triangle_areas)
 
 DATA = Path(__file__).parent / "data"
 
@@ -26,85 +25,6 @@ DATA = Path(__file__).parent / "data"
 # ---------------------------------------------------------------------------
 # helpers
 # ---------------------------------------------------------------------------
-
-
-def orient(a, b, c) -> Fraction:
-    ax, ay = map(Fraction, a)
-    bx, by = map(Fraction, b)
-    cx, cy = map(Fraction, c)
-    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-
-
-def incircle(a, b, c, d) -> Fraction:
-    dx, dy = map(Fraction, d)
-    rows = []
-    for p in (a, b, c):
-        x, y = Fraction(p[0]) - dx, Fraction(p[1]) - dy
-        rows.append((x, y, x * x + y * y))
-    (a1, a2, a3), (b1, b2, b3), (c1, c2, c3) = rows
-    return a1 * (b2 * c3 - b3 * c2) - a2 * (b1 * c3 - b3 * c1) + a3 * (b1 * c2 - b2 * c1)
-
-
-def tri_set(tris) -> set:
-    return {tuple(sorted(t)) for t in np.asarray(tris).tolist()}
-
-
-def edge_set(edges) -> set:
-    return {tuple(sorted(e)) for e in np.asarray(edges).tolist()}
-
-
-def edge_opposites(tris) -> dict:
-    out: dict = {}
-    for t in np.asarray(tris).tolist():
-        for j in range(3):
-            out.setdefault(tuple(sorted((t[(j + 1) % 3], t[(j + 2) % 3]))), []).append(t[j])
-    return out
-
-
-def assert_locally_delaunay(points, tris):
-    """CCW triangles, every interior edge locally Delaunay (exact): a Delaunay triangulation."""
-    pts = np.asarray(points).tolist()
-    for t in np.asarray(tris).tolist():
-        assert orient(pts[t[0]], pts[t[1]], pts[t[2]]) > 0
-    for (a, b), opp in edge_opposites(tris).items():
-        assert len(opp) <= 2
-        if len(opp) == 2:
-            c, d = opp
-            pa, pb = pts[a], pts[b]
-            if orient(pa, pb, pts[c]) < 0:
-                pa, pb = pb, pa
-            assert incircle(pa, pb, pts[c], pts[d]) <= 0
-
-
-def is_unique_delaunay(points, tris) -> bool:
-    """Every interior edge strictly locally Delaunay: the Delaunay triangulation is unique."""
-    pts = np.asarray(points).tolist()
-    for (a, b), opp in edge_opposites(tris).items():
-        if len(opp) == 2:
-            c, d = opp
-            pa, pb = pts[a], pts[b]
-            if orient(pa, pb, pts[c]) < 0:
-                pa, pb = pb, pa
-            if incircle(pa, pb, pts[c], pts[d]) >= 0:
-                return False
-    return True
-
-
-def close(p, q, tol=1e-9) -> bool:
-    scale = max(1.0, *map(abs, p), *map(abs, q))
-    return math.hypot(p[0] - q[0], p[1] - q[1]) <= tol * scale
-
-
-def match_points(ours, theirs) -> list[int]:
-    ours, theirs = np.asarray(ours), np.asarray(theirs)
-    assert ours.shape == theirs.shape
-    mapping = []
-    for p in ours:
-        k = int(np.argmin(np.hypot(*(theirs - p).T)))
-        assert close(p, theirs[k]), f"no counterpart for {p.tolist()}"
-        mapping.append(k)
-    assert sorted(mapping) == list(range(len(theirs)))
-    return mapping
 
 
 def assert_same_voronoi(ours, theirs):
@@ -287,8 +207,9 @@ def test_delaunay_convex_hull_voronoi_random(seed, n):
     ours, theirs = compat.delaunay(pts), pypi.delaunay(pts)
     assert ours.dtype == theirs.dtype and ours.shape == theirs.shape
     assert tri_set(ours) == tri_set(theirs)
+    P = exact_points(pts)
     for t in ours.tolist()[:200]:
-        assert orient(pts[t[0]], pts[t[1]], pts[t[2]]) > 0
+        assert orient(P[t[0]], P[t[1]], P[t[2]]) > 0
     hull_ours, hull_theirs = compat.convex_hull(pts), pypi.convex_hull(pts)
     assert hull_ours.dtype == hull_theirs.dtype and hull_ours.shape == hull_theirs.shape
     assert {tuple(s) for s in hull_ours.tolist()} == {tuple(s) for s in hull_theirs.tolist()}
@@ -553,20 +474,6 @@ def test_bad_switches():
 # ---------------------------------------------------------------------------
 
 
-def is_unique_cdt(points, tris, segments) -> bool:
-    constrained = edge_set(segments)
-    pts = np.asarray(points).tolist()
-    for (a, b), opp in edge_opposites(tris).items():
-        if len(opp) == 2 and (a, b) not in constrained:
-            c, d = opp
-            pa, pb = pts[a], pts[b]
-            if orient(pa, pb, pts[c]) < 0:
-                pa, pb = pb, pa
-            if incircle(pa, pb, pts[c], pts[d]) >= 0:
-                return False
-    return True
-
-
 def assert_same_pslg_output(ours: dict, theirs: dict):
     assert set(ours) == set(theirs)
     for key in theirs:
@@ -585,7 +492,7 @@ def assert_same_pslg_output(ours: dict, theirs: dict):
             assert seg(ours) == seg(theirs)
     if "triangles" in theirs:
         segments = theirs.get("segments", ours.get("segments"))
-        if segments is not None and "vertices" in theirs and is_unique_cdt(theirs["vertices"], theirs["triangles"], segments):
+        if segments is not None and "vertices" in theirs and is_unique_delaunay(theirs["vertices"], theirs["triangles"], segments):
             assert tri_set(ours["triangles"]) == tri_set(theirs["triangles"])
             if "triangle_attributes" in theirs:
                 attr = lambda d: {  # noqa: E731
