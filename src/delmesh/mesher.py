@@ -83,7 +83,7 @@ class RefinementWarning(UserWarning):
 @functools.lru_cache(maxsize=256)
 def _parse_switches(switches: str) -> Options:
     # Options are immutable, so a parsed string can be shared (parsing and validating
-    # cost ~0.1 ms, noticeable on small meshes)
+    # cost shows on small meshes: docs/design-notes.md)
     return Options.from_switches(switches)
 
 
@@ -145,7 +145,7 @@ def second_order_mesh(arrays: MeshArrays):
 def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: bool = True,
          triangle_layout: bool = False, progress=None) -> tuple[MeshArrays, Report | None]:
     """As run, but the mesh as fresh arrays (no Grid); without with_report, no Report
-    (None: the stage timings and counts cost a microsecond, noticeable on small inputs).
+    (None: the stage timings and counts are not taken, which small inputs notice).
     triangle_layout: where the PSLG pipeline makes the mesh, its index and marker arrays
     as PyPI triangle returns them, int32 and bfaces with the domain on their right (int32
     cells tell: not with -r, -u or -C, whose steps after the kernel need the Grid's
@@ -285,8 +285,7 @@ def _refinement(options: Options, size=None, points=None) -> Refinement | None:
     """The refinement goals the switches (and a size function) ask for, or None."""
     if size is None:
         # (a pure function of the switches; Options are immutable and parsed strings are
-        # shared, so the goals are kept per Options object: deriving them cost ~1 us of
-        # a 60 us run on small inputs)
+        # shared, so the goals are kept per Options object: docs/design-notes.md)
         return _GOALS.get(options, _switch_goals)
     return _goals(options, size, points)
 

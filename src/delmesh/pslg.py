@@ -88,7 +88,7 @@ class IdentityCache:
 def _goal_arguments(refinement: Refinement | None) -> tuple:
     """mesh_pslg's arguments refine_wanted ... size_box for these goals, with the types
     of its one compiled signature. (Kept per Refinement object, which mesher keeps per
-    Options: converting them cost half a microsecond of a 60 us run on small inputs.
+    Options, so that small inputs do not convert them again: docs/design-notes.md.
     Not with a size field: those are made per run, and each holds its sampled field.)"""
     if refinement is not None and refinement.size_field is not None:
         return _goal_tuple(refinement)

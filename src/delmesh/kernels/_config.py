@@ -32,9 +32,7 @@ def _prepare(dispatcher) -> None:
     Calls from compiled code type their constant arguments as plain numbers: numba
     compiles a function called from another with a constant argument (``f(a, 4)``) for
     that value (``Literal[int](4)``), one more compilation for every distinct constant
-    at every call site (``set_triangle`` was compiled six times, the insertion loop
-    twice, for its first call's ``n_tri = 4``). The constants still reach LLVM, which
-    folds them.
+    at every call site. The constants still reach LLVM, which folds them.
     """
     from numba.core import types
 
@@ -81,9 +79,8 @@ def helper(fn):
     """Like ``kernel``, for small helpers that take arrays but never allocate.
 
     Compiled without numba's reference-counting runtime (``_nrt=False``), so calling
-    them from another module costs what their body costs: with reference counting, each
-    call that passes arrays paid ~15 ns of atomic increments, inlined or not (measured:
-    ``is_ghost`` 15 ns -> 1 ns per call). They must not create arrays.
+    them from another module costs what their body costs, not the atomic increments of
+    reference counting (docs/design-notes.md). They must not create arrays.
     """
     return _engine.register(fn, dict(JIT_OPTIONS, _nrt=False), _prepare)
 
@@ -92,12 +89,9 @@ def inlined_helper(fn):
     """A ``helper`` inlined into its callers at numba's IR level.
 
     LLVM does not inline helpers that take many arrays (each 1-d array argument is
-    passed as seven machine words), and the calls themselves then cost: inlining the
-    refinement loop's per-triangle tests and the Delaunay walk and flips measured 25%
-    off refinement and 10-20% off small Delaunay triangulations. Each inlined call site
-    is compiled again, so this is for helpers with one or a few call sites on hot paths
-    (inlining every refinement helper cost 20 s more first-run compilation for a few
-    per cent).
+    passed as seven machine words), and the calls themselves then cost on hot paths
+    (docs/design-notes.md). Each inlined call site is compiled again, so this is for
+    helpers with one or a few call sites on hot paths.
     """
     return _engine.register(fn, dict(JIT_OPTIONS, _nrt=False, inline="always"), _prepare)
 

@@ -51,6 +51,7 @@ import numpy as np
 
 from ..errors import InternalError
 
+# (the three thresholds' reasons: docs/design-notes.md)
 SMALL_SIZE = 16000  # array elements: 5000 triangles or 8000 points, about a second interpreted
 INTERPRETED_BUDGET = 5.0  # seconds per process
 INTERPRETED_DEADLINE = 2.0  # seconds per run of a kernel declared with polls
@@ -114,7 +115,7 @@ class Kernel:
         functools.update_wrapper(self, py_func)
 
     def __call__(self, *args):
-        # (the common case first, the compiled code at hand: ~0.3 us over numba's own call)
+        # the common case first: compiled code at hand, called at once
         dispatcher = self.dispatcher
         if dispatcher is not None and (_mode == COMPILED or (dispatcher.overloads and _mode == AUTO)):
             return _numba_call(dispatcher, *args)
@@ -251,7 +252,7 @@ def _use_numba() -> None:
         from numba.core.registry import CPUDispatcher
 
         _numba_call = CPUDispatcher.__call__  # (numba's own call, bypassing the subclass's)
-        def call(self, *args):  # (Kernel.__call__'s fast path again: delegating to it cost 0.25 us a call)
+        def call(self, *args):  # Kernel.__call__'s fast path again, not a delegation to it (design-notes.md)
             if _mode == COMPILED or (self.overloads and _mode == AUTO):
                 return _numba_call(self, *args)
             return _call(self.kernel, args)

@@ -45,8 +45,8 @@ def flood(twin, edge_mark, state, seeds, from_state, to_state, queue):
     """Change ``state`` from ``from_state`` to ``to_state`` for every triangle reachable
     from ``seeds`` (triangle numbers) without crossing a constrained edge; queue: scratch
     with room for every triangle (a helper: carving floods once per hole, and as a kernel
-    each call cost an allocation and reference counting). Returns the number of
-    triangles changed."""
+    each call would allocate and reference-count). Returns the number of triangles
+    changed."""
     head = 0
     tail = 0
     for s in seeds:

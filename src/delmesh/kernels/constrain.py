@@ -83,8 +83,8 @@ def unique_segments(segments):
         top = max(top, hi[i])
         zero[i] = a == b
     if k <= SMALL_SORT:
-        # a few dozen segments: insertion sort by (lo, hi), without the temporaries of
-        # the key expression and argsort (11 allocations in all before, on every run)
+        # a few dozen segments: insertion sort by (lo, hi), without the temporary arrays
+        # of a key expression and argsort
         order = np.arange(k)
         for i in range(1, k):
             s = order[i]
@@ -465,8 +465,8 @@ def _remove_crossings(points, tri_vertex, twin, edge_mark, vertex_edge, a, b,
     the ring buffer of the loop, which overwrites them. The edges created by the flips
     that do not cross the segment go to created_u/created_v (room for n_cross: each
     crossed edge ends as one of them), for the Delaunay restoration. A helper that never
-    allocates (as a kernel, its dozen array arguments cost two atomic reference-count
-    updates each, per recovered segment). Returns (status, n_created).
+    allocates (as a kernel, its dozen array arguments would be reference-counted at
+    every recovered segment). Returns (status, n_created).
     """
     size = n_cross + 1  # the ring never holds more than n_cross entries
     head = 0

@@ -269,8 +269,8 @@ def triangulate_sorted(points):
     n = points.shape[0]
     duplicate_of = np.full(n, -1, dtype=np.int64)
     # Uninitialised on purpose: every slot below n_tri is fully written by the
-    # insertion primitives (marks included), and nothing reads beyond n_tri. Filling
-    # 3 x 24 MB at 1e6 points cost ~8% of the run in first-touch page faults.
+    # insertion primitives (marks included), and nothing reads beyond n_tri (filling
+    # them costs first-touch page faults on large inputs: docs/design-notes.md).
     capacity = max(2 * n, 4)
     tri_vertex = np.empty(3 * capacity, dtype=np.int32)
     twin = np.empty(3 * capacity, dtype=np.int32)
@@ -311,7 +311,7 @@ def triangulate_sorted(points):
     link(twin, 8, 10)  # g -> c  with  c -> g
     n_tri = 4
     # The insertion loop runs in a helper that never allocates: here, the flip stack's
-    # reassignment when it grows cost two atomic reference-count updates per point.
+    # reassignment when it grows would be reference-counted at every point.
     stack = np.empty(64, dtype=np.int64)
     resume = np.zeros(2, dtype=np.int64)  # next point to insert, triangle to walk from
     while True:

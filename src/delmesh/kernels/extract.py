@@ -158,8 +158,8 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker
     domain_on_right on its right as Triangle lists segments) and markers (k,), of
     point_markers' dtype.
     """
-    # (loops over triangles and their three half-edges: e // 3 and e % 3 per half-edge
-    # cost a third of the time on small meshes)
+    # (loops over triangles and their three half-edges, not over half-edges: no e // 3
+    # and e % 3 per half-edge; docs/design-notes.md)
     n_half = 3 * new_id.shape[0]
     is_bface = np.zeros(n_half, dtype=np.bool_)
     count = 0

@@ -5,8 +5,8 @@ before it is inserted, so these checks should never fail. They are the guard tha
 a bug into an error instead of a wrong mesh: the pipeline runs ``check_output`` on every
 mesh it returns (folds are checked on every mesh that went through segment recovery or
 refinement, the stages that split and flip; on plain Delaunay triangulations of point
-sets only when validating, as it costs ~7% there), and ``check_halfedges`` after every
-stage when the environment variable DELMESH_VALIDATE is set
+sets only when validating, for its cost there: docs/design-notes.md), and
+``check_halfedges`` after every stage when the environment variable DELMESH_VALIDATE is set
 (``pslg.validation_enabled``; the tests always set it).
 On a finished Grid, ``delmesh.checks.admissibility_offenders`` checks the same
 properties from the cells alone.

@@ -7,10 +7,9 @@ carve.carve_domain, ...), refinement (refine.refine_carved) and extraction with 
 final check (_extracted_and_checked), and returns only what the Grid needs, with one
 status record for the Python side (pslg.constrained_delaunay) to turn into errors and
 warnings. numba links every callee's code into its caller and optimises the whole
-again: as one kernel, this driver re-optimised all of refinement once more on the first
-run (13 s of ~110). Three calls instead of one cost ~15 us on a small input; one call
-per stage (ten) cost ~100 us, twice face.poly's -pq33 time. mesh_points, the point-set
-path, is one kernel: it is small.
+again, so one kernel for all of it would compile refinement twice; one kernel per stage
+would cross into compiled code ten times per run, which small inputs feel
+(docs/design-notes.md). mesh_points, the point-set path, is one kernel: it is small.
 """
 import numpy as np
 
