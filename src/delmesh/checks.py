@@ -118,8 +118,25 @@ def _orientations(grid: Grid) -> np.ndarray:
 # FEM-admissible
 # ---------------------------------------------------------------------------
 
+class _OffenderLists:
+    """What the check reports share: one array of offenders per dataclass field."""
+
+    @property
+    def ok(self) -> bool:
+        """True if no offender of any kind was found."""
+        return all(len(getattr(self, f.name)) == 0 for f in fields(self))
+
+    def counts(self) -> dict[str, int]:
+        """Number of offenders of each kind."""
+        return {f.name: len(getattr(self, f.name)) for f in fields(self)}
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        """Field name -> its offender array."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
 @dataclass(frozen=True, eq=False)
-class AdmissibilityReport:
+class AdmissibilityReport(_OffenderLists):
     """Offenders of FEM-admissibility (see ``admissibility_offenders``); all int64.
 
     inverted (k,): cells with exact orientation < 0 (clockwise).
@@ -154,17 +171,6 @@ class AdmissibilityReport:
     overlapping_cells: np.ndarray
     coincident_points: np.ndarray
 
-    @property
-    def ok(self) -> bool:
-        """True if no offender of any kind was found."""
-        return all(len(getattr(self, f.name)) == 0 for f in fields(self))
-
-    def counts(self) -> dict[str, int]:
-        """Number of offenders of each kind."""
-        return {f.name: len(getattr(self, f.name)) for f in fields(self)}
-
-    def as_dict(self) -> dict[str, np.ndarray]:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 def _duplicate_cells(cells: np.ndarray) -> np.ndarray:
@@ -380,7 +386,7 @@ def angle_signs(grid: Grid) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class BoundaryConformingReport:
+class BoundaryConformingReport(_OffenderLists):
     """Offenders of the boundary-conforming Delaunay property; all int64.
 
     non_delaunay (k, 2): rows [t, j], interior edges not locally Delaunay
@@ -400,16 +406,6 @@ class BoundaryConformingReport:
     non_gabriel_boundary: np.ndarray
     non_gabriel_interface: np.ndarray
     bfaces_not_edges: np.ndarray
-
-    @property
-    def ok(self) -> bool:
-        return all(len(getattr(self, f.name)) == 0 for f in fields(self))
-
-    def counts(self) -> dict[str, int]:
-        return {f.name: len(getattr(self, f.name)) for f in fields(self)}
-
-    def as_dict(self) -> dict[str, np.ndarray]:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 def _bfaces_not_edges(grid: Grid) -> np.ndarray:
