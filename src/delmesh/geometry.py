@@ -291,9 +291,38 @@ def _circle_unit_points(n: int) -> list[tuple[float, float]]:
 class Geometry:
     """A planar straight line graph under construction (see the module docstring).
 
-    ``Geometry(tol=1e-12, atol=None)``: points closer than the merge tolerance
-    (Chebyshev distance ``<= atol``, or ``<= tol`` times the larger side of the
-    bounding box) are merged into one. ``tol=0`` merges exact duplicates only.
+    Parameters
+    ----------
+    tol : float, default 1e-12
+        Points closer than ``tol`` times the larger side of the bounding box
+        (Chebyshev distance) are merged into one; ``tol=0`` merges exact duplicates
+        only. In [0, 1).
+    atol : float, optional
+        An absolute merge tolerance instead (``>= 0``).
+
+    Raises
+    ------
+    InvalidInputError
+        ``tol`` or ``atol`` out of range; the ``add_*`` methods raise it for bad
+        coordinates, indices and region data.
+
+    Examples
+    --------
+    Two rectangles side by side, with a region each, meshed by :func:`delmesh.triangulate`:
+
+    >>> import delmesh
+    >>> g = delmesh.Geometry()
+    >>> g.add_rectangle(0, 0, 2, 1)      # boundary regions 1..4 (S, E, N, W)
+    [0, 1, 2, 3]
+    >>> g.add_segment(g.add_point(1, 0), g.add_point(1, 1), region=5)
+    4
+    >>> g.add_region(0.5, 0.5, 1, max_area=0.01), g.add_region(1.5, 0.5, 2, max_area=0.05)
+    (0, 1)
+    >>> g.points.shape, g.segments.shape
+    ((6, 2), (5, 2))
+    >>> grid = delmesh.triangulate(g, "pq30aA")
+    >>> sorted(set(grid.cell_regions.tolist())), sorted(set(grid.bface_regions.tolist()))
+    ([1, 2], [1, 2, 3, 4, 5])
     """
 
     def __init__(self, tol: float = 1e-12, atol: float | None = None) -> None:

@@ -19,7 +19,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from . import inputs
-from .errors import CompatibilityWarning, InvalidInputError, MeshCheckWarning, OptionsError
+from .errors import CompatibilityWarning, InternalError, InvalidInputError, MeshCheckWarning, OptionsError
 from .grid import Grid, signed_areas
 from .inputs import HELPER_MARKER, PSLG
 from .io import triangle_files as _files
@@ -325,13 +325,17 @@ def _goals(options: Options, size, points) -> Refinement | None:
     )
 
 
-MAX_USER_ROUNDS = 60  # halvings of the area bound for -u; 2**-60 of a triangle is below rounding
+# -u halves the flagged triangles' area bounds each round; after this many halvings any
+# float64 area is below the smallest subnormal number, so a run that gets here is a bug
+# (a round that cannot split anything ends the run first).
+MAX_USER_ROUNDS = 2200
 
 
 def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report | None, unsuitable,
                            size, progress) -> MeshArrays:
     """-u: refine the triangles the user's test flags, round by round (-r with halved
-    per-triangle areas), until none is flagged."""
+    per-triangle areas), until none is flagged, or until a round adds no vertex (the
+    flagged triangles are at the limit of double precision: a warning says how many)."""
     for rounds in range(MAX_USER_ROUNDS):
         p = mesh.points[mesh.cells]
         area = np.abs(signed_areas(mesh.points, mesh.cells))
@@ -354,10 +358,15 @@ def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report | 
             source["triangle_attributes"] = mesh.cell_attributes[:, :1]
         sub = options.replace(refine=True, pslg=True, area_constraints_from_input=True)
         data = inputs.read_mesh(source)
+        before = len(mesh.points)
         mesh = _run_pslg(data, sub, report, _refinement(sub, size, data.points), progress=progress)
-    warnings.warn(f"-u: triangles still flagged after {MAX_USER_ROUNDS} rounds of refinement",
-                  RefinementWarning, stacklevel=3)
-    return mesh
+        if len(mesh.points) == before:
+            warnings.warn(f"-u: {int(flags.sum())} triangles are still flagged after {rounds + 1} rounds of "
+                          "refinement; they cannot be split further in double precision", RefinementWarning,
+                          stacklevel=3)
+            return mesh
+    raise InternalError(f"-u: triangles still flagged after {MAX_USER_ROUNDS} rounds of refinement, each of "
+                        "which split some; the area bounds cannot have been met by halving that often (a bug)")
 
 
 def _run_pslg(data: PSLG, options: Options, report: Report | None, refinement: Refinement | None,
@@ -463,6 +472,36 @@ def triangulate(source, switches: str | Sequence[str] | Options = "", *, size=No
     -----
     DuplicatePointsWarning
         Exact duplicate vertices were merged into their first occurrence.
+    delmesh.mesher.RefinementWarning
+        Refinement stopped before meeting its goals (the Steiner limit ``S``, ``-u``
+        rounds, or features below double precision, named in the message).
+    CompatibilityWarning
+        A switch accepted for Triangle's sake that changes nothing (``X i F l``).
+    MeshCheckWarning
+        With ``C``: a property the switches promise does not hold (the offenders named).
+
+    Examples
+    --------
+    A quality mesh of the unit square, its outline given as PyPI triangle's dict:
+
+    >>> import delmesh
+    >>> square = {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]],
+    ...           "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
+    >>> grid = delmesh.triangulate(square, "pq30a0.1")
+    >>> grid.points.shape, grid.cells.shape, grid.bfaces.shape
+    ((13, 2), (16, 3), (8, 2))
+    >>> delmesh.quality_statistics(grid).smallest_angle >= 30
+    True
+
+    ``o2`` adds the six-node version of the same mesh:
+
+    >>> delmesh.triangulate(square, "pq30a0.1o2").second_order.cells.shape
+    (16, 6)
+
+    Without switches a point set gets its Delaunay triangulation:
+
+    >>> delmesh.triangulate([[0, 0], [1, 0], [0, 1], [1, 1]]).cells.shape
+    (2, 3)
     """
     grid, _ = run(source, make_options(switches, **options), size=size, unsuitable=unsuitable, progress=progress)
     return grid

@@ -217,6 +217,22 @@ class Options:
     Numbers are normalised (``min_angle=30`` is stored as ``30.0``).  Use
     :meth:`replace` for a modified copy and :meth:`to_switches` to get the
     canonical switch string back.
+
+    Raises
+    ------
+    OptionsError
+        An unknown switch, a bad number, or switches that contradict each other.
+
+    Examples
+    --------
+    >>> from delmesh import Options
+    >>> opts = Options.from_switches("pq30")
+    >>> opts.pslg, opts.min_angle, opts.max_area
+    (True, 30.0, None)
+    >>> opts.replace(max_area=0.5).to_switches()
+    'pq30a0.5'
+    >>> Options(pslg=True, min_angle=30) == opts
+    True
     """
 
     pslg: bool = False  # -p: input is a planar straight line graph (.poly)

@@ -204,32 +204,76 @@ def plot(
 ):
     """Draw ``grid`` into a matplotlib Axes and return the Axes.
 
-    grid: a :class:`~delmesh.grid.Grid`. ax: the Axes to draw into; default a new figure
-    from pyplot (of size ``figsize``).
+    Parameters
+    ----------
+    grid : Grid
+        The mesh to draw.
+    ax : matplotlib.axes.Axes, optional
+        The Axes to draw into; default a new pyplot figure of size ``figsize``.
+    cells : bool, default True
+        Fill the cells, coloured as ``color_by`` says.
+    color_by : "region", "area", array_like of shape (m,) or None, default "region"
+        ``"region"``: the cell regions, a discrete colormap named in a legend (a
+        colorbar above ``MAX_LEGEND_REGIONS`` regions); ``"area"``: cell areas, with a
+        colorbar; an (m,) array of per-cell values, with a colorbar; None: one neutral
+        colour.
+    edges : bool, default True
+        Draw every edge as a thin line (``edge_color``, ``edge_width``).
+    bfaces : bool, default True
+        Draw the boundary faces as thick lines (``bface_width``) coloured by bface
+        region (``bface_cmap``), named in the legend.
+    voronoi : bool or str, default False
+        True or ``"full"``: the Voronoi diagram (finite edges and rays, clipped to the
+        grid's bounding box enlarged by 5 %); ``"restricted"``: the Voronoi cells
+        restricted to the grid, as the finite volume method uses them (the sides of the
+        polygons of :func:`delmesh.restricted_voronoi`, each once, in
+        ``voronoi_color``), with the outlines of its improper cells dashed in
+        ``improper_color``.
+    points, point_numbers, cell_numbers : bool, default False
+        Mark the points; write each point's / cell's number (its index plus
+        ``number_base``; 1 matches Triangle's files) in ``fontsize``.
+    values : array_like of shape (n,), optional
+        A per-point solution, drawn instead of the region colours as a piecewise
+        linear function (``shading="gouraud"``) or filled contours
+        (``shading="contourf"``), with a colorbar labelled ``values_label``.
+    contours : int or sequence of float, default 0
+        With ``values``: that many isolines, or isolines at these levels.
+    shading : {"gouraud", "contourf"}, default "gouraud"
+        How ``values`` are drawn.
+    number_base : int, default 0
+        Added to the numbers ``point_numbers`` and ``cell_numbers`` write.
+    cmap, bface_cmap : colormap or str, optional
+        Colormaps of the cell colours (or ``values``) and of the bface regions.
+    title : str, optional
+        The Axes title.
+    legend, colorbar : bool, default True
+        Whether to add them.
+    values_label, edge_color, edge_width, bface_width, voronoi_color, improper_color, fontsize, figsize
+        Labels, colours, widths and sizes as named.
 
-    cells: fill the cells; ``color_by`` chooses the colours: ``"region"`` (the cell
-    regions, a discrete colormap named in a legend, or a colorbar above
-    ``MAX_LEGEND_REGIONS`` regions), ``"area"`` (cell areas, colorbar), an (m,) array of
-    per-cell values (colorbar), or None (one neutral colour).
-    edges: draw every edge as a thin line (``edge_color``, ``edge_width``).
-    bfaces: draw the boundary faces as thick lines (``bface_width``) coloured by bface
-    region (``bface_cmap``), named in the legend.
-    voronoi: False; True or ``"full"`` for the Voronoi diagram (finite edges and rays,
-    clipped to the grid's bounding box enlarged by 5 %); ``"restricted"`` for the
-    Voronoi cells restricted to the grid, as the finite volume method uses them: the
-    sides of the polygons of :func:`delmesh.restricted_voronoi` (``voronoi_color``),
-    each once, and the outlines of its improper cells dashed in ``improper_color``.
-    points: mark the points. point_numbers / cell_numbers: write each point's / cell's
-    number (its index plus ``number_base``; 1 matches Triangle's files) in ``fontsize``.
-    values: an (n,) per-point solution, drawn instead of the region colours as a
-    piecewise linear function (``shading="gouraud"``) or filled contours
-    (``shading="contourf"``), with a colorbar labelled ``values_label``; ``contours``
-    adds that many isolines (or isolines at the given sequence of levels).
-    cmap: colormap (or its name) of the cell colours or of ``values``.
-    title: the Axes title. legend / colorbar: whether to add them.
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn into.
 
-    Raises ImportError (naming the ``plot`` extra) when matplotlib is missing, and
-    InvalidInputError for arrays of the wrong size or an unknown option.
+    Raises
+    ------
+    ImportError
+        matplotlib is missing (the message names the ``plot`` extra).
+    InvalidInputError
+        Arrays of the wrong size, or an unknown option value.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")  # no display needed
+    >>> import delmesh
+    >>> square = {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]],
+    ...           "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
+    >>> grid = delmesh.triangulate(square, "pq30a0.1")
+    >>> ax = delmesh.plot(grid, values=grid.points[:, 0], title="x")
+    >>> ax.get_title()
+    'x'
     """
     _matplotlib()  # the ImportError naming the extra, before any other import
     from matplotlib.collections import LineCollection, PolyCollection

@@ -188,7 +188,34 @@ class QualityStats:
 
 
 def quality_statistics(grid) -> QualityStats:
-    """Quality statistics of ``grid`` (a Grid, or any object with ``points`` and ``cells``)."""
+    """Quality statistics of a triangle mesh, as Triangle's ``-V`` prints them.
+
+    Parameters
+    ----------
+    grid : Grid or object with ``points`` and ``cells``
+        ``points`` (n, 2) and ``cells`` (m, 3) zero-based vertex numbers.
+
+    Returns
+    -------
+    QualityStats
+        Counts, extremes of angles, areas, edge lengths and ratios, and histograms;
+        ``str()`` of it is the printed report. The extremes are NaN for an empty mesh.
+
+    Examples
+    --------
+    >>> import delmesh
+    >>> square = {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]],
+    ...           "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
+    >>> stats = delmesh.quality_statistics(delmesh.triangulate(square, "pq30a0.1"))
+    >>> stats.n_triangles, stats.n_boundary_edges
+    (16, 8)
+    >>> round(stats.smallest_angle, 6), round(stats.largest_angle, 6)
+    (45.0, 90.0)
+    >>> print(stats)  # doctest: +ELLIPSIS
+    Mesh quality
+      13 vertices, 16 triangles, 28 edges (8 on the boundary)
+    ...
+    """
     points = np.asarray(grid.points, dtype=np.float64).reshape(-1, 2)
     cells = np.asarray(grid.cells, dtype=np.int64).reshape(-1, 3)
     n, m = len(points), len(cells)

@@ -34,6 +34,15 @@ class SecondOrderMesh(NamedTuple):
       (the region of a bface on it, else 1 on the boundary, else 0);
     * point_attributes (n + e, na) float64: the corners', then each midpoint the mean
       of its edge's endpoints'.
+
+    Examples
+    --------
+    >>> import delmesh
+    >>> square = {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]],
+    ...           "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
+    >>> six = delmesh.triangulate(square, "pq30a0.1o2").second_order
+    >>> six.points.shape, six.cells.shape, six.point_markers.shape
+    ((41, 2), (16, 6), (41,))
     """
 
     points: np.ndarray
@@ -50,29 +59,60 @@ _COLUMN = np.array([1, 2, 0])
 
 def to_second_order(points, cells, neighbors=None, bfaces=None, bface_regions=None,
                     point_markers=None, point_attributes=None):
-    """Six-node triangles from three-node ones; returns ``(points2, cells6, markers2, attributes2)``.
-
-    points (n, 2) float; cells (m, 3) int, zero-based. Optional: neighbors (m, 3)
-    (entry j the cell across the edge opposite corner j, -1 on the boundary, as
-    ``Grid.neighbors``; saves finding the shared edges, and is checked against
-    ``cells``); bfaces (k, 2) and bface_regions (k,) (default 1): boundary faces and
-    their markers; point_markers (n,) (default 0); point_attributes (n, na) (default
-    none).
-
-    Returns, with e the number of distinct edges:
-
-    * points2 (n + e, 2) float64: the corners unchanged, then the edge midpoints,
-      each exactly ``(a + b) / 2`` of its endpoints;
-    * cells6 (m, 6) int64: the corners, then the midpoints of the edges opposite
-      corners 0, 1, 2 (Triangle's six-node order);
-    * markers2 (n + e,) int64: the corners' point_markers; a midpoint takes its edge's
-      marker: the region of the bface on that edge (wherever it is, inside or on the
-      boundary), else 1 on the boundary (an edge of one cell), else 0;
-    * attributes2 (n + e, na) float64: the corners' attributes, a midpoint the mean of
-      its endpoints'.
+    """Six-node triangles from three-node ones.
 
     A bface that is no edge of a cell is ignored; of two bfaces on one edge the first
     one's region counts.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Finite real coordinates.
+    cells : array_like, shape (m, 3)
+        Zero-based vertex numbers.
+    neighbors : array_like, shape (m, 3), optional
+        Entry j the cell across the edge opposite corner j, -1 on the boundary (as
+        ``Grid.neighbors``); saves finding the shared edges, and is checked against
+        ``cells``.
+    bfaces : array_like, shape (k, 2), optional
+        Boundary faces, whose regions mark the midpoints on them.
+    bface_regions : array_like, shape (k,), optional
+        The bfaces' markers (default 1).
+    point_markers : array_like, shape (n,), optional
+        Default 0.
+    point_attributes : array_like, shape (n, na), optional
+        Default none (na = 0).
+
+    Returns
+    -------
+    points2 : numpy.ndarray, shape (n + e, 2), float64
+        The corners unchanged, then the midpoints of the e distinct edges, each exactly
+        ``(a + b) / 2`` of its endpoints.
+    cells6 : numpy.ndarray, shape (m, 6), int64
+        The corners, then the midpoints of the edges opposite corners 0, 1, 2
+        (Triangle's six-node order).
+    markers2 : numpy.ndarray, shape (n + e,), int64
+        The corners' point_markers; a midpoint takes its edge's marker: the region of
+        the bface on that edge (wherever it is, inside or on the boundary), else 1 on
+        the boundary (an edge of one cell), else 0.
+    attributes2 : numpy.ndarray, shape (n + e, na), float64
+        The corners' attributes, a midpoint the mean of its endpoints'.
+
+    Raises
+    ------
+    InvalidInputError
+        An array of the wrong shape, a non-finite coordinate, an index out of range,
+        or ``neighbors`` that do not match ``cells``.
+
+    Examples
+    --------
+    >>> import delmesh
+    >>> points2, cells6, markers2, attributes2 = delmesh.to_second_order(
+    ...     [[0, 0], [1, 0], [0, 1]], [[0, 1, 2]])
+    >>> points2.tolist()
+    [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.5, 0.0], [0.5, 0.5], [0.0, 0.5]]
+    >>> cells6.tolist(), markers2.tolist(), attributes2.shape
+    ([[0, 1, 2, 4, 5, 3]], [0, 0, 0, 1, 1, 1], (6, 0))
     """
     # (the input layer's rules, delmesh.inputs)
     pts = inputs.coordinates(points, "points", "point")

@@ -19,6 +19,15 @@ class Voronoi:
     the edge). Cells: ``cell_vertices[cell_offsets[v]:cell_offsets[v+1]]`` are the
     Voronoi vertices around point v, counterclockwise; ``cell_open[v]`` marks unbounded
     cells (point on the hull), which run from one ray's origin to the other's.
+
+    Examples
+    --------
+    >>> import delmesh
+    >>> vor = delmesh.voronoi([[0, 0], [1, 0], [0, 1], [1, 1], [0.5, 0.5]])
+    >>> vor.vertices.shape, vor.finite_edges.shape, vor.rays.shape
+    ((4, 2), (4, 2), (4, 2))
+    >>> vor.cell(4).tolist(), bool(vor.cell_open[4])
+    ([0, 2, 3, 1], False)
     """
 
     vertices: np.ndarray
@@ -70,7 +79,47 @@ def voronoi_of_triangulation(points: np.ndarray, triangles: np.ndarray, neighbor
 
 
 def voronoi(points) -> Voronoi:
-    """Voronoi diagram of (n, 2) points (or of a Grid's triangulation); see Voronoi."""
+    """Voronoi diagram of a point set, or the dual of a Grid's triangulation.
+
+    The Voronoi vertices are the circumcentres of the Delaunay triangles (of the Grid's
+    cells, which need not be Delaunay); a hull edge's dual is a ray.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2), or Grid
+        Finite real coordinates (the rules of :mod:`delmesh.inputs`), triangulated by
+        :func:`delmesh.delaunay`; or a :class:`~delmesh.Grid`, whose cells are used as
+        they are.
+
+    Returns
+    -------
+    Voronoi
+        Vertices, edges (``-1`` as the second end of a ray), ray directions and the
+        cells of the points (see :class:`Voronoi`).
+
+    Raises
+    ------
+    InvalidInputError
+        ``points`` is not an (n, 2) table of finite real numbers.
+    DegenerateInputError
+        Fewer than three distinct points, or all of them collinear.
+
+    Warns
+    -----
+    DuplicatePointsWarning
+        Exact duplicates were merged; a duplicate's cell is empty.
+
+    Examples
+    --------
+    Four corners of a square and its centre: the centre's cell is the bounded one.
+
+    >>> import delmesh
+    >>> vor = delmesh.voronoi([[0, 0], [1, 0], [0, 1], [1, 1], [0.5, 0.5]])
+    >>> vor.vertices.tolist()
+    [[0.0, 0.5], [0.5, 1.0], [0.5, 0.0], [1.0, 0.5]]
+    >>> vor.cell_open.tolist()
+    [True, True, True, True, False]
+    """
     from .grid import Grid
     from .triangulation import triangulate_points
 
