@@ -1249,6 +1249,51 @@ def test_user_test_unsuitable_callable():
         delmesh.triangulate(square, "pu")
 
 
+def _flags_triangles_over(point, max_area):
+    """A -u test: flag the triangles whose bounding box holds ``point`` while their area
+    exceeds ``max_area``, which refines towards that point only, one halving a round."""
+    def unsuitable(p0, p1, p2, area):
+        xs, ys = np.stack([p0[:, 0], p1[:, 0], p2[:, 0]]), np.stack([p0[:, 1], p1[:, 1], p2[:, 1]])
+        inside = ((xs.min(0) <= point[0]) & (point[0] <= xs.max(0))
+                  & (ys.min(0) <= point[1]) & (point[1] <= ys.max(0)))
+        return inside & (area > max_area)
+    return unsuitable
+
+
+UNIT_SQUARE = {"vertices": np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float),
+               "segments": np.array([[0, 1], [1, 2], [2, 3], [3, 0]])}
+
+
+def test_user_test_needing_many_rounds_is_met():
+    """Refining a half-unit triangle to 1e-22 takes about 70 halvings of its area bound:
+    -u keeps going for as long as rounds split triangles (it used to stop after 60)."""
+    unsuitable = _flags_triangles_over((0.3, 0.3), 1e-22)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # neither a give-up nor a precision warning
+        grid = delmesh.triangulate(UNIT_SQUARE, "pq30", unsuitable=unsuitable)
+    P = [tuple(map(Fraction, p)) for p in grid.points.tolist()]
+    twice_areas = [orient(P[a], P[b], P[c]) for a, b, c in grid.cells.tolist()]
+    assert min(twice_areas) > 0 and sum(twice_areas) == 2  # counterclockwise, tiling the square
+    flagged = unsuitable(*np.moveaxis(grid.points[grid.cells], 1, 0), np.array([float(t / 2) for t in twice_areas]))
+    assert not flagged.any()
+    assert min(twice_areas) / 2 <= 1e-22 < max(twice_areas)
+
+
+def test_user_test_beyond_double_precision_ends_with_a_warning():
+    """A test that flags every triangle at a point, however small, cannot be met: -u
+    stops at the first round that cannot split anything and says how many triangles
+    are still flagged, instead of running a fixed number of rounds."""
+    unsuitable = _flags_triangles_over((0.3, 0.3), 0.0)
+    with pytest.warns(RefinementWarning, match=r"-u: \d+ triangles are still flagged after \d+ rounds of "
+                                               r"refinement; they cannot be split further in double precision"):
+        grid = delmesh.triangulate(UNIT_SQUARE, "pq30", unsuitable=unsuitable)
+    P = [tuple(map(Fraction, p)) for p in grid.points.tolist()]
+    twice_areas = [orient(P[a], P[b], P[c]) for a, b, c in grid.cells.tolist()]
+    assert min(twice_areas) > 0 and sum(twice_areas) == 2
+    # near the point, triangles are within a factor 1e4 of the coordinates' rounding unit
+    assert min(twice_areas) / 2 < (1e4 * np.spacing(0.3)) ** 2
+
+
 @pytest.mark.parametrize("switches", ["p", "pq30"])
 def test_size_function_bounds_the_area(switches):
     """size=h(x, y): every triangle is at most the equilateral area of side h at its
