@@ -591,6 +591,13 @@ def structural_problem(grid: Grid) -> str | None:
     ``admissibility_offenders``, which also finds overlaps of separate pieces and
     hanging nodes, at O(m log m) and more. During meshing, the environment variable
     DELMESH_VALIDATE=1 also checks the half-edge structure after every stage.
+
+    Examples
+    --------
+    >>> import delmesh
+    >>> grid = delmesh.triangulate([[0, 0], [1, 0], [0, 1], [1, 1]])
+    >>> print(delmesh.checks.structural_problem(grid))
+    None
     """
     from .kernels import integrity
 
@@ -614,6 +621,42 @@ def check_all(grid: Grid) -> dict[str, dict]:
     ``BoundaryConformingReport``, ``non_delaunay`` for the two Delaunay checks,
     ``obtuse_cells`` (weakly acute) and ``non_acute_cells`` (acute).
     ``format_summary`` turns the result into lines of text.
+
+    Parameters
+    ----------
+    grid : Grid
+        The mesh to check.
+
+    Returns
+    -------
+    dict
+        Property name -> ``{"ok", "count", "counts", "offenders"}``, as above.
+
+    Raises
+    ------
+    InvalidInputError
+        ``grid`` is not a :class:`~delmesh.Grid`.
+
+    Examples
+    --------
+    The unit square cut into right isosceles triangles is conforming Delaunay, and
+    not acute:
+
+    >>> import delmesh
+    >>> square = {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]],
+    ...           "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
+    >>> report = delmesh.checks.check_all(delmesh.triangulate(square, "pq30a0.1D"))
+    >>> {name: entry["ok"] for name, entry in report.items()}  # doctest: +NORMALIZE_WHITESPACE
+    {'admissible': True, 'delaunay': True, 'constrained_delaunay': True,
+     'boundary_conforming_delaunay': True, 'weakly_acute': True, 'acute': False}
+    >>> for line in delmesh.checks.format_summary(report):
+    ...     print(line)
+      FEM-admissible: yes
+      Delaunay: yes
+      constrained Delaunay: yes
+      boundary-conforming Delaunay: yes
+      weakly acute: yes
+      acute: no (16 cells with an angle >= 90 degrees)
     """
     grid = _require_grid(grid)
     return {

@@ -400,11 +400,8 @@ def _grow_pending(pending, n_pending):
 # "Within rounding" of a piece or of a vertex: a rounded crossing of u -> v is off by
 # a few units in the last place of the coordinates (its magnitude) plus a few of the
 # edge's length (the fraction along it). Both terms, with a wide margin: SNAP relative to
-# the edge's length, MAGNITUDE_SNAP relative to the coordinates' magnitude. (With the
-# first alone, an input shifted by 1e6 met rounding errors of 1e-10 that counted as
-# features, and refinement split towards them until its budget ran out. With 64 units
-# in the last place, an input vertex 50 units off a segment at coordinates near 1e9, a
-# real feature of the input, was merged onto it and the segment bent through it.)
+# the edge's length, MAGNITUDE_SNAP relative to the coordinates' magnitude (why both,
+# and why 8 units: docs/design-notes.md).
 SNAP = 1e-12
 MAGNITUDE_SNAP = 2.0 ** -49  # 8 units in the last place
 
