@@ -46,14 +46,51 @@ def _i32(a) -> np.ndarray:
 
 
 def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
-    """Triangulate the dict ``tri`` (key ``vertices`` (n, 2), optional ``vertex_markers``,
-    ``vertex_attributes``) with Triangle switches ``opts``; returns PyPI triangle's keys:
-    vertices, vertex_markers, triangles, and with the switches neighbors (n), edges and
-    edge_markers (e), segments and segment_markers (c), vertex_attributes if given.
-    With p, also holes and regions (as given) and, with A and regions, triangle_attributes;
-    with r, the input's triangle_attributes, each new triangle taking those of the input
-    triangle it lies in (as Triangle; -A is ignored with -r).
-    As in PyPI triangle, N leaves out the vertex keys, E the triangles, P the .poly keys."""
+    """Triangulate a dict of PyPI triangle's keys with Triangle's switches.
+
+    Parameters
+    ----------
+    tri : dict
+        ``vertices`` (n, 2), optional ``vertex_markers``, ``vertex_attributes``; with
+        ``p`` also ``segments``, ``segment_markers``, ``holes``, ``regions``; with ``r``
+        ``triangles`` (and ``triangle_attributes``, ``triangle_max_area``).
+    opts : str, default ""
+        Triangle's switches, e.g. ``"pq30a0.01"``.
+
+    Returns
+    -------
+    dict
+        PyPI triangle's keys: vertices, vertex_markers, triangles, and with the switches
+        neighbors (n), edges and edge_markers (e), segments and segment_markers (c),
+        vertex_attributes if given. With p, also holes and regions (as given) and, with
+        A and regions, triangle_attributes; with r, the input's triangle_attributes,
+        each new triangle taking those of the input triangle it lies in (as Triangle;
+        -A is ignored with -r). As in PyPI triangle, N leaves out the vertex keys, E
+        the triangles, P the .poly keys. Index arrays are int32, markers (n, 1).
+
+    Raises
+    ------
+    InvalidInputError
+        Bad input (a ``ValueError`` subclass), the message naming the table and row.
+    OptionsError
+        Unknown or impossible switches.
+
+    Warns
+    -----
+    EmptyMeshWarning
+        Carving left no triangle; the result then has no triangle keys.
+
+    Examples
+    --------
+    >>> import delmesh.compat.triangle as tr
+    >>> square = {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]],
+    ...           "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
+    >>> t = tr.triangulate(square, "pq30a0.1")
+    >>> sorted(t)
+    ['segment_markers', 'segments', 'triangles', 'vertex_markers', 'vertices']
+    >>> t["triangles"].shape, t["triangles"].dtype.name, t["vertex_markers"].shape
+    ((16, 3), 'int32', (13, 1))
+    """
     options = mesher.make_options(opts)
     carried = None
     if options.refine:
