@@ -510,13 +510,13 @@ def small_grid() -> Grid:
     (dict(tol=float("nan")), "tol"),
     (dict(slide="yes"), "slide"),
     (dict(size=-1.0), "positive"),
-    (dict(size=float("nan")), "positive"),
+    (dict(size=float("nan")), "^improve: size must be finite, got nan$"),
     (dict(size="big"), "callable"),
     (dict(size=lambda x, y: np.full_like(x, np.nan)), "positive and finite"),
     (dict(size=lambda x, y: -np.ones_like(x)), "positive and finite"),
     (dict(size=lambda x, y: np.ones(3)), "shape"),
-    (dict(fixed=[10**6]), "out of range"),
-    (dict(fixed=[0.5]), "integers"),
+    (dict(fixed=[10**6]), r"^improve: fixed: entry 0 refers to vertex 1000000, out of range 0\.\.\d+$"),
+    (dict(fixed=[0.5]), "^improve: fixed: entry 0 has a non-integer value 0.5$"),
     (dict(fixed=np.zeros(3, bool)), "mask"),
 ])
 def test_bad_arguments(kwargs, match):
@@ -532,7 +532,7 @@ def test_bad_grids():
     pts[0, 0] = np.nan
     nan_grid = Grid._trusted(pts, np.array(g.cells), np.array(g.bfaces), None, np.array(g.bface_regions),
                              np.array(g.point_markers), np.zeros((g.n_points, 0)), None, None)
-    with pytest.raises(InvalidInputError, match="non-finite"):
+    with pytest.raises(InvalidInputError, match=r"^Grid.points: point 0 has a non-finite coordinate \[nan, "):
         improve(nan_grid)
     flipped = Grid(points=g.points, cells=g.cells[:, [0, 2, 1]])
     with pytest.raises(InvalidInputError, match="counterclockwise"):

@@ -110,7 +110,7 @@ def test_round_trip(which, fmt, tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         meshio_io.write(grid, path, **kwargs)
-        back = meshio_io.read(path)
+        back = Grid.read(path)
     assert_same(grid, back, cell_attributes=per_cell)
     if not per_cell:  # Gmsh 2.2 files hold no cell attributes
         assert back.cell_attributes.shape == (grid.n_cells, 0)
@@ -138,7 +138,7 @@ def test_meshio_methods_in_memory(tmp_path):
     u = np.linspace(0, 1, grid.n_points)
     q = np.arange(grid.n_cells) * 2.5
     mesh = grid.to_meshio(point_data={"u": u}, cell_data={"q": q})
-    back, point_data, cell_data = meshio_io.from_meshio(mesh, with_data=True)
+    back, point_data, cell_data = Grid.from_meshio(mesh, with_data=True)
     assert_same(grid, back)
     np.testing.assert_array_equal(point_data["u"], u)
     np.testing.assert_array_equal(cell_data["q"], q)
@@ -160,7 +160,7 @@ def test_grid_methods(tmp_path):
     assert isinstance(back, Grid)
     assert_same(grid, back)
     grid.write(str(tmp_path / "g.data"), file_format="vtu")  # the format named, not guessed
-    assert_same(grid, meshio_io.read(tmp_path / "g.data", "vtu"))
+    assert_same(grid, Grid.read(tmp_path / "g.data", "vtu"))
 
 
 @pytest.mark.parametrize("fmt", FORMAT_PARAMS)
@@ -170,7 +170,7 @@ def test_point_data(fmt, tmp_path):
     flux = np.column_stack([u, 2 * u, 3 * u])
     suffix, kwargs, _ = FORMATS[fmt]
     meshio_io.write(grid, tmp_path / f"u.{suffix}", point_data={"u": u, "flux": flux}, **kwargs)
-    back, point_data, cell_data = meshio_io.read(tmp_path / f"u.{suffix}", with_data=True)
+    back, point_data, cell_data = Grid.read(tmp_path / f"u.{suffix}", with_data=True)
     assert_same(grid, back, cell_attributes=False)
     np.testing.assert_array_equal(point_data["u"], u)
     np.testing.assert_array_equal(point_data["flux"], flux)
@@ -183,7 +183,7 @@ def test_cell_data(fmt, tmp_path):
     grid = tensor()
     q = np.arange(grid.n_cells) * 0.25
     meshio_io.write(grid, tmp_path / f"q.{fmt}", cell_data={"q": q, "k": np.arange(grid.n_cells)})
-    _, _, cell_data = meshio_io.read(tmp_path / f"q.{fmt}", with_data=True)
+    _, _, cell_data = Grid.read(tmp_path / f"q.{fmt}", with_data=True)
     np.testing.assert_array_equal(cell_data["q"], q)
     np.testing.assert_array_equal(cell_data["k"], np.arange(grid.n_cells))
     # what the file holds for the lines: NaN / 0
@@ -199,7 +199,7 @@ def test_cell_data_more_formats(fmt, tmp_path):
     suffix, kwargs, _ = FORMATS[fmt]
     meshio_io.write(grid, tmp_path / f"q.{suffix}", cell_data={"q": q, "vec": vec, "k": np.arange(grid.n_cells)},
                     **kwargs)
-    back, point_data, cell_data = meshio_io.read(tmp_path / f"q.{suffix}", with_data=True)
+    back, point_data, cell_data = Grid.read(tmp_path / f"q.{suffix}", with_data=True)
     assert_same(grid, back)
     np.testing.assert_array_equal(cell_data["q"], q)
     np.testing.assert_array_equal(cell_data["vec"], vec)
@@ -298,7 +298,7 @@ def test_no_bfaces(tmp_path):
     meshio_io.write(grid, tmp_path / "t.vtu")
     mesh = meshio.read(tmp_path / "t.vtu")
     assert [block.type for block in mesh.cells] == ["triangle"]
-    back = meshio_io.read(tmp_path / "t.vtu")
+    back = Grid.read(tmp_path / "t.vtu")
     # no line cells in the file: the boundary edges become bfaces
     assert sorted(map(tuple, back.bfaces.tolist())) == [(0, 1), (1, 2), (2, 0)]
 
@@ -313,7 +313,7 @@ def test_foreign_mesh_without_regions(tmp_path):
     cells = np.array(g.cells)
     cells[::3] = cells[::3, ::-1]  # some clockwise triangles
     meshio.write(tmp_path / "plain.vtu", meshio.Mesh(g.points, [("triangle", cells)]))
-    back = meshio_io.read(tmp_path / "plain.vtu")
+    back = Grid.read(tmp_path / "plain.vtu")
     np.testing.assert_array_equal(back.points, g.points)
     assert (back.cell_areas > 0).all()
     assert {frozenset(c) for c in back.cells.tolist()} == {frozenset(c) for c in g.cells.tolist()}
@@ -331,7 +331,7 @@ def test_foreign_mesh_with_lines_no_data(tmp_path):
     mesh = meshio.Mesh(np.column_stack([g.points, np.zeros(g.n_points)]),
                        [("vertex", np.array([[0]])), ("line", g.bfaces[:3]), ("triangle", g.cells)])
     meshio.write(tmp_path / "lines.vtu", mesh)
-    back = meshio_io.read(tmp_path / "lines.vtu")
+    back = Grid.read(tmp_path / "lines.vtu")
     np.testing.assert_array_equal(back.bfaces, g.bfaces[:3])
     np.testing.assert_array_equal(back.cells, g.cells)
     assert (back.bface_regions == 1).all() and (back.cell_regions == 1).all()
@@ -343,7 +343,7 @@ def test_foreign_gmsh_physical_groups(tmp_path):
     mesh = meshio.Mesh(np.column_stack([g.points, np.zeros(g.n_points)]), [("triangle", g.cells), ("line", g.bfaces)],
                        cell_data={"gmsh:physical": physical, "gmsh:geometrical": physical})
     meshio.write(tmp_path / "phys.msh", mesh, file_format="gmsh22")
-    back = meshio_io.read(tmp_path / "phys.msh")
+    back = Grid.read(tmp_path / "phys.msh")
     np.testing.assert_array_equal(back.cell_regions, physical[0])
     np.testing.assert_array_equal(back.bface_regions, physical[1])
 
@@ -354,7 +354,7 @@ def test_foreign_higher_order_and_blocks(tmp_path):
     six = np.column_stack([g.cells, g.cells])  # corner columns first; the rest is ignored
     mesh = meshio.Mesh(g.points, [("triangle", g.cells[:half]), ("triangle6", six[half:])],
                        cell_data={"region": [np.full(half, 2), np.full(g.n_cells - half, 3)]})
-    back = meshio_io.from_meshio(mesh)
+    back = Grid.from_meshio(mesh)
     np.testing.assert_array_equal(back.cells, g.cells)
     np.testing.assert_array_equal(back.cell_regions, [2] * half + [3] * (g.n_cells - half))
 
@@ -366,24 +366,24 @@ def test_foreign_higher_order_and_blocks(tmp_path):
 
 def test_read_errors(tmp_path):
     with pytest.raises(FileNotFoundError, match="nothere.vtu"):
-        meshio_io.read(tmp_path / "nothere.vtu")
+        Grid.read(tmp_path / "nothere.vtu")
     quads = meshio.Mesh(np.array([[0.0, 0], [1, 0], [1, 1], [0, 1]]), [("quad", np.array([[0, 1, 2, 3]]))])
     meshio.write(tmp_path / "quad.vtu", quads)
     with pytest.raises(InvalidInputError, match="quad"):
-        meshio_io.read(tmp_path / "quad.vtu")
+        Grid.read(tmp_path / "quad.vtu")
     lifted = meshio.Mesh(np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 1]]), [("triangle", np.array([[0, 1, 2]]))])
     with pytest.raises(InvalidInputError, match="planar"):
-        meshio_io.from_meshio(lifted)
+        Grid.from_meshio(lifted)
     lines = meshio.Mesh(np.array([[0.0, 0], [1, 0]]), [("line", np.array([[0, 1]]))])
     with pytest.raises(InvalidInputError, match="no triangle"):
-        meshio_io.from_meshio(lines)
+        Grid.from_meshio(lines)
     (tmp_path / "junk.vtu").write_text("not xml at all")
     with pytest.raises(InvalidInputError, match="cannot read"):
-        meshio_io.read(tmp_path / "junk.vtu")
+        Grid.read(tmp_path / "junk.vtu")
     frac = meshio.Mesh(np.array([[0.0, 0], [1, 0], [0, 1]]), [("triangle", np.array([[0, 1, 2]]))],
                        cell_data={"region": [np.array([1.5])]})
-    with pytest.raises(InvalidInputError, match="integers"):
-        meshio_io.from_meshio(frac)
+    with pytest.raises(InvalidInputError, match="^Grid.cell_regions: cell 0 has a non-integer value 1.5$"):
+        Grid.from_meshio(frac)
 
 
 def test_write_errors(tmp_path):

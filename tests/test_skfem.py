@@ -280,7 +280,8 @@ def test_from_skfem_errors():
     same = mesh.with_subdomains({"a": np.array([0, 1]), "b": np.array([1, 2])})
     assert Grid.from_skfem(same, {"a": 5, "b": 5}).cell_regions.tolist() == [5, 5, 5, 1]
     outside = mesh.with_boundaries({"region1": np.array([0, 999])})
-    with pytest.raises(InvalidInputError, match="outside"):
+    with pytest.raises(InvalidInputError, match=r"^from_skfem: boundary 'region1': entry 1 refers to facet 999, "
+                                                r"out of range 0\.\.7$"):
         Grid.from_skfem(outside)
     with pytest.raises(InvalidInputError, match="integer region"):
         Grid.from_skfem(mesh.with_boundaries({"x": np.array([0])}), boundaries={"x": 1.5})

@@ -36,6 +36,9 @@ from . import inputs
 from .errors import InvalidInputError
 from .grid import Grid
 from .kernels import checks as _checks
+from .kernels import integrity as _integrity
+from .kernels import restricted_voronoi as _rv
+from .voronoi_cells import dual_pieces, offending_cells
 
 __all__ = [
     "AdmissibilityReport",
@@ -506,19 +509,6 @@ def is_weakly_acute(grid: Grid) -> bool:
 # restricted Voronoi cells (the finite volume method's control volumes)
 # ---------------------------------------------------------------------------
 
-def _restricted_voronoi_offenders(grid: Grid, centres: np.ndarray, obtuse: np.ndarray, right: np.ndarray,
-                                  edge_factors: np.ndarray) -> np.ndarray:
-    """restricted_voronoi_offenders with the kernels' centres, obtuse and right corners
-    and edge factors."""
-    from .kernels import restricted_voronoi as _rv
-
-    pts, cells, nb = grid.points, grid.cells, grid.neighbors
-    bad = np.zeros(grid.n_cells, dtype=bool)
-    _rv.centres_outside_regions(pts, cells, nb, np.ascontiguousarray(grid.cell_regions), centres, obtuse, bad)
-    _rv.non_delaunay_cells(pts, cells, nb, edge_factors, right, bad)
-    return _frozen(np.flatnonzero(bad))
-
-
 def restricted_voronoi_offenders(grid: Grid) -> np.ndarray:
     """Cells whose piece of the restricted Voronoi cells is not a proper dual: (k,) int64.
 
@@ -558,12 +548,9 @@ def restricted_voronoi_offenders(grid: Grid) -> np.ndarray:
     grid = _require_grid(grid)
     if grid.n_cells == 0:
         return _frozen(np.zeros(0, np.int64))
-    from .kernels import restricted_voronoi as _rv
-    from .voronoi_cells import dual_pieces
-
     edge_factors, _ = dual_pieces(grid)
     centres, obtuse, right = _rv.dual_centres(np.ascontiguousarray(grid.points), np.ascontiguousarray(grid.cells))
-    return _restricted_voronoi_offenders(grid, centres, obtuse, right, edge_factors)
+    return offending_cells(grid, centres, obtuse, right, edge_factors)
 
 
 # ---------------------------------------------------------------------------
@@ -599,15 +586,13 @@ def structural_problem(grid: Grid) -> str | None:
     >>> print(delmesh.checks.structural_problem(grid))
     None
     """
-    from .kernels import integrity
-
     grid = _require_grid(grid)  # (a Grid's vertex numbers are in range and its points finite)
     cells = np.ascontiguousarray(grid.cells, dtype=np.int64)
     points = np.ascontiguousarray(grid.points, dtype=np.float64)
-    code, where = integrity.check_output(points, cells, np.ascontiguousarray(grid.neighbors, dtype=np.int64), True)
-    if code == integrity.OK:
+    code, where = _integrity.check_output(points, cells, np.ascontiguousarray(grid.neighbors, dtype=np.int64), True)
+    if code == _integrity.OK:
         return None
-    return f"{integrity.MESSAGES[code]} ({'vertex' if code == integrity.FOLDED else 'cell'} {int(where)})"
+    return f"{_integrity.MESSAGES[code]} ({'vertex' if code == _integrity.FOLDED else 'cell'} {int(where)})"
 
 
 def check_all(grid: Grid) -> dict[str, dict]:

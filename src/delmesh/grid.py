@@ -4,6 +4,14 @@ In the spirit of numcxx's SimpleGrid and ExtendableGrids.jl: the primary data ar
 ``points``, ``cells``, ``bfaces`` (boundary faces: hull edges, segments, interfaces),
 ``cell_regions`` and ``bface_regions``; everything else (edges, neighbours, areas) is
 derived lazily and cached. A Grid is immutable: its arrays are read-only views.
+
+Files and other tools' meshes: :meth:`Grid.write`, :meth:`Grid.read`,
+:meth:`Grid.to_meshio`, :meth:`Grid.from_meshio` (meshio, the ``io`` extra) and
+:meth:`Grid.to_skfem`, :meth:`Grid.from_skfem` (scikit-fem, the ``fem`` extra) are thin
+methods over :mod:`delmesh.io.meshio_io` and :mod:`delmesh.io.skfem_io`. The imports go
+one way: this module imports those, and they know a Grid only by its fields (they read a
+Grid's attributes and return the fields a Grid is made of), so they never import this
+module. They import meshio and scikit-fem only when called.
 """
 from __future__ import annotations
 
@@ -15,13 +23,13 @@ import numpy as np
 
 from . import inputs
 from .errors import InvalidInputError
+from .io import meshio_io, skfem_io
 from .kernels import topology as _topology
+from .second_order import SecondOrderMesh
 
 if TYPE_CHECKING:  # optional packages, only named in type hints
     import meshio
     import skfem
-
-    from .second_order import SecondOrderMesh
 
 
 def _frozen(arr: np.ndarray, given) -> np.ndarray:
@@ -212,20 +220,57 @@ class Grid:
         return cls(points=points, cells=cells, bfaces=bfaces, cell_regions=np.ones(len(cells), np.int64),
                    bface_regions=regions, point_markers=markers)
 
-    def write(self, path, **kw) -> None:
-        """Write the grid with meshio (VTU, Gmsh .msh, XDMF, ...; the ``io`` extra).
-        See :func:`delmesh.io.meshio_io.write` for the keywords."""
-        from .io import meshio_io
+    def write(self, path, file_format: str | None = None, point_data: Mapping[str, Any] | None = None,
+              cell_data: Mapping[str, Any] | None = None, **kwargs: Any) -> None:
+        """Write the grid with meshio: VTU, Gmsh .msh, XDMF, ... (the ``io`` extra).
 
-        meshio_io.write(self, path, **kw)
+        Parameters
+        ----------
+        path : str or path-like
+            The file; its extension names the format unless ``file_format`` does.
+        file_format : str, optional
+            A meshio format name (``.msh`` is Gmsh 4.1; ``"gmsh22"`` for 2.2).
+        point_data, cell_data : mapping of str to array_like, optional
+            Extra per-point and per-cell data (a solution, say).
+        **kwargs
+            ``binary`` for Gmsh; other formats' keywords go to ``meshio.write``.
+
+        See :func:`delmesh.io.meshio_io.write` for the details.
+
+        Examples
+        --------
+        >>> import os, tempfile
+        >>> grid = Grid.tensor([0.0, 1.0, 2.0], [0.0, 1.0])
+        >>> path = os.path.join(tempfile.mkdtemp(), "mesh.vtu")
+        >>> grid.write(path)                      # doctest: +SKIP
+        >>> Grid.read(path)                       # doctest: +SKIP
+        Grid(6 points, 4 cells, 6 bfaces, regions [1])
+        """
+        meshio_io.write(self, path, file_format, point_data, cell_data, **kwargs)
 
     @classmethod
-    def read(cls, path) -> "Grid":
+    def read(cls, path, file_format: str | None = None, *, with_data: bool = False):
         """Read a triangle mesh with meshio (the ``io`` extra).
-        See :func:`delmesh.io.meshio_io.read`."""
-        from .io import meshio_io
 
-        return meshio_io.read(path)
+        Parameters
+        ----------
+        path : str or path-like
+            The file.
+        file_format : str, optional
+            A meshio format name; by default from the extension.
+        with_data : bool, default False
+            Also return the file's point and cell data that the Grid does not hold.
+
+        Returns
+        -------
+        Grid or tuple of (Grid, dict, dict)
+            The grid (see :meth:`from_meshio`); with ``with_data`` also
+            ``{name: (n,) or (n, c) array}`` of point data and ``{name: (m,) or (m, c)
+            array}`` of cell data. See :func:`delmesh.io.meshio_io.read_fields`.
+        """
+        fields, point_data, cell_data = meshio_io.read_fields(path, file_format)
+        grid = cls(**fields)
+        return (grid, point_data, cell_data) if with_data else grid
 
     def to_meshio(self, point_data: Mapping[str, Any] | None = None, cell_data: Mapping[str, Any] | None = None,
                   *, gmsh: bool = False) -> "meshio.Mesh":
@@ -248,13 +293,20 @@ class Grid:
             ``"line"`` block (k, 2) int64 of the bfaces, regions as int64 cell data,
             markers and attributes as point and cell data.
             See :func:`delmesh.io.meshio_io.to_meshio`.
-        """
-        from .io import meshio_io
 
+        Examples
+        --------
+        >>> grid = Grid.tensor([0.0, 1.0], [0.0, 1.0])
+        >>> mesh = grid.to_meshio(point_data={"u": [0.0, 1.0, 2.0, 3.0]})  # doctest: +SKIP
+        >>> [block.type for block in mesh.cells]                           # doctest: +SKIP
+        ['triangle', 'line']
+        >>> Grid.from_meshio(mesh).n_cells                                 # doctest: +SKIP
+        2
+        """
         return meshio_io.to_meshio(self, point_data, cell_data, gmsh=gmsh)
 
     @classmethod
-    def from_meshio(cls, mesh: "meshio.Mesh") -> "Grid":
+    def from_meshio(cls, mesh: "meshio.Mesh", *, with_data: bool = False):
         """The Grid of a ``meshio.Mesh`` with triangle cells (the ``io`` extra).
 
         Parameters
@@ -262,16 +314,17 @@ class Grid:
         mesh : meshio.Mesh
             Points (n, 2) or (n, 3) with z = 0, triangle cells, optionally line cells
             (the bfaces) and regions as cell data ``"region"`` or ``"gmsh:physical"``.
+        with_data : bool, default False
+            Also return the mesh's point and cell data that the Grid does not hold.
 
         Returns
         -------
-        Grid
-            See :func:`delmesh.io.meshio_io.from_meshio` (its ``with_data=True`` also
-            returns the mesh's other point and cell data).
+        Grid or tuple of (Grid, dict, dict)
+            See :func:`delmesh.io.meshio_io.grid_fields` for the rules.
         """
-        from .io import meshio_io
-
-        return meshio_io.from_meshio(mesh)
+        fields, point_data, cell_data = meshio_io.grid_fields(mesh)
+        grid = cls(**fields)
+        return (grid, point_data, cell_data) if with_data else grid
 
     def to_skfem(self, subdomains: Mapping[int, str] | None = None, boundaries: Mapping[int, str] | None = None,
                  *, sort_t: bool = True) -> "skfem.MeshTri":
@@ -292,9 +345,16 @@ class Grid:
         skfem.MeshTri
             p (2, n) float64, t (3, m) int32, one named subdomain per cell region and one
             named boundary per bface region. See :func:`delmesh.io.skfem_io.to_skfem`.
-        """
-        from .io import skfem_io
 
+        Examples
+        --------
+        >>> grid = Grid.tensor([0.0, 1.0, 2.0], [0.0, 1.0])
+        >>> mesh = grid.to_skfem({1: "inside"}, {1: "south"})   # doctest: +SKIP
+        >>> sorted(mesh.boundaries)                              # doctest: +SKIP
+        ['region2', 'region3', 'region4', 'south']
+        >>> Grid.from_skfem(mesh, {"inside": 1}, {"south": 1}).n_cells  # doctest: +SKIP
+        4
+        """
         return skfem_io.to_skfem(self, subdomains, boundaries, sort_t=sort_t)
 
     @classmethod
@@ -318,11 +378,9 @@ class Grid:
         Grid
             Cells counterclockwise, regions from the subdomains, bfaces from the named
             boundaries (all boundary facets, region 1, if none are named).
-            See :func:`delmesh.io.skfem_io.from_skfem`.
+            See :func:`delmesh.io.skfem_io.grid_fields`.
         """
-        from .io import skfem_io
-
-        return skfem_io.from_skfem(mesh, subdomains, boundaries, default_region=default_region)
+        return cls(**skfem_io.grid_fields(mesh, subdomains, boundaries, default_region=default_region))
 
     def __repr__(self) -> str:
         return (
@@ -334,8 +392,6 @@ class Grid:
 def _checked_second_order(value, points: np.ndarray, cells: np.ndarray):
     """A caller's ``Grid.second_order`` as a SecondOrderMesh of read-only copies, checked
     against the Grid's corner points and cells."""
-    from .second_order import SecondOrderMesh
-
     try:
         p2, c6, markers, attrs = value
     except (TypeError, ValueError):

@@ -9,7 +9,6 @@ in ``kernels/improve.py``.
 from __future__ import annotations
 
 import math
-import numbers
 import sys
 import types
 from collections.abc import Callable
@@ -17,8 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import inputs
 from .errors import InvalidInputError
 from .grid import Grid
+from .kernels import checks as _kchecks
+from .kernels import improve as _k
+from .kernels import sort as _sort
+from .kernels.topology import vertex_to_cells
 
 __all__ = ["improve", "ImproveReport", "METHODS"]
 
@@ -85,10 +89,8 @@ class ImproveReport:
 
 
 def _check_grid(grid) -> Grid:
-    if not isinstance(grid, Grid):
-        raise InvalidInputError(f"improve: expected a delmesh.Grid, got {type(grid).__name__}")
-    if not np.isfinite(grid.points).all():
-        raise InvalidInputError("improve: the grid has non-finite coordinates")
+    inputs.grid(grid, "improve")
+    inputs.finite_points(grid.points, "Grid.points", "point")  # (a Grid made by the mesher is not checked)
     return grid
 
 
@@ -98,29 +100,21 @@ def _check_method(method) -> str:
     return method.lower()
 
 
-def _check_count(value, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise InvalidInputError(f"improve: {name} must be an integer, got {value!r}")
-    if value < 0:
-        raise InvalidInputError(f"improve: {name} must be >= 0, got {value}")
-    return int(value)
-
-
 def _check_tol(tol) -> float:
-    if isinstance(tol, bool) or not isinstance(tol, numbers.Real) or not math.isfinite(tol) or tol < 0:
-        raise InvalidInputError(f"improve: tol must be a finite number >= 0, got {tol!r}")
-    return float(tol)
+    value = inputs.real(tol, "improve: tol")
+    if value < 0:
+        raise InvalidInputError(f"improve: tol must be >= 0, got {value!r}")
+    return value
 
 
 def _size_function(size) -> Callable[[np.ndarray], np.ndarray] | None:
     """None (uniform), or a function of the (n, 2) points returning (n,) positive sizes."""
     if size is None:
         return None
-    if isinstance(size, numbers.Real) and not isinstance(size, bool):
-        if not (math.isfinite(size) and size > 0):
-            raise InvalidInputError(f"improve: size must be positive and finite, got {size!r}")
-        return None  # a constant size is the uniform target
     if not callable(size):
+        if isinstance(size, (int, float, np.integer, np.floating)):
+            inputs.positive(size, "improve: size")
+            return None  # a constant size is the uniform target
         raise InvalidInputError(f"improve: size must be None, a positive number or a callable h(x, y), "
                                 f"got {type(size).__name__}")
 
@@ -154,14 +148,7 @@ def _fixed_mask(fixed, n: int) -> np.ndarray:
         if arr.shape != (n,):
             raise InvalidInputError(f"improve: a boolean fixed mask must have shape ({n},), got {arr.shape}")
         return arr.copy()
-    arr = arr.reshape(-1)
-    if arr.size == 0:
-        return mask
-    if not np.issubdtype(arr.dtype, np.integer):
-        raise InvalidInputError("improve: fixed must be vertex numbers (integers) or a boolean mask")
-    if arr.min() < 0 or arr.max() >= n:
-        raise InvalidInputError(f"improve: fixed: vertex number out of range 0..{n - 1}")
-    mask[arr] = True
+    mask[inputs.indices(arr, n, "improve: fixed", "vertex")] = True
     return mask
 
 
@@ -169,8 +156,6 @@ def _constraints(cells: np.ndarray, nbr: np.ndarray, bface_of: np.ndarray, regio
                  attrs: np.ndarray) -> np.ndarray:
     """cons (m, 3) int8 (see kernels.improve): GABRIEL on the boundary, on bfaces and on
     region interfaces, CONSTRAINED between cells of other attributes."""
-    from .kernels import improve as _k
-
     inside = nbr >= 0
     other = np.where(inside, nbr, 0)
     interface = inside & (regions[other] != regions[:, None])
@@ -202,8 +187,6 @@ def _edge_classes(nbr, slot, bface_of, bface_regions, regions) -> np.ndarray:
 def _spatial_order(points: np.ndarray, cells: np.ndarray):
     """Vertex and cell permutations that put both in Hilbert-curve order (the sweeps then
     read memory almost in order: a third faster at 1e6 vertices), with their inverses."""
-    from .kernels import sort as _sort
-
     n, m = len(points), len(cells)
     order = _sort.hilbert_order(points, _sort.hilbert_levels(n))
     inv = np.empty(n, dtype=np.int64)
@@ -301,17 +284,13 @@ def improve(grid: Grid, method: str = "odt", iterations: int = 20, *, size=None,
     """
     grid = _check_grid(grid)
     method = _check_method(method)
-    iterations = _check_count(iterations, "iterations")
+    iterations = inputs.count(iterations, "improve: iterations")
     tol = _check_tol(tol)
     if not isinstance(slide, (bool, np.bool_)):
         raise InvalidInputError(f"improve: slide must be True or False, got {slide!r}")
     size_at = _size_function(size)
     n, m = grid.n_points, grid.n_cells
     user_fixed = _fixed_mask(fixed, n)
-
-    from .kernels import checks as _kchecks
-    from .kernels import improve as _k
-    from .kernels.topology import vertex_to_cells
 
     if m and (_kchecks.cell_orientations(grid.points, grid.cells) != 1).any():
         raise InvalidInputError("improve: the grid has cells that are not counterclockwise (inverted or "

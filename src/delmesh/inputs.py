@@ -375,6 +375,80 @@ def regions(value: Any, first: int = 0, as_given: bool = False) -> np.ndarray:
     return rows
 
 
+def planar_points(value: Any, name: str, noun: str) -> np.ndarray:
+    """Coordinates as :func:`coordinates` checks them, from (n, 2) rows or (n, 3) rows
+    whose z is 0 (another tool's mesh in the xy plane): writable (n, 2) float64."""
+    arr = _real_array(value, name)
+    if arr.ndim == 2 and arr.shape[1] == 3:
+        xy = coordinates(arr[:, :2], name, noun)
+        z = arr[:, 2]
+        flat = z == 0.0
+        if not flat.all():
+            row = int(np.flatnonzero(~flat)[0])
+            if not np.isfinite(z[row]):
+                raise InvalidInputError(f"{name}: {noun} {row} has a non-finite z coordinate {z[row].item()}")
+            raise InvalidInputError(f"{name}: not a planar mesh in the xy plane: z ranges over "
+                                    f"[{z.min():.6g}, {z.max():.6g}]")
+        return xy
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise _shape_error(name, arr, "(n, 2) or (n, 3)")
+    return coordinates(arr, name, noun)
+
+
+def indices(value: Any, count: int, name: str, of: str) -> np.ndarray:
+    """A list of ``of`` numbers in ``0..count-1`` (integers, or integral floats), any
+    shape, as a new (k,) int64 array."""
+    arr = _array(value, name).reshape(-1)
+    if arr.dtype.kind == "b":
+        raise InvalidInputError(f"{name}: expected integers, got dtype bool")
+    if not arr.size:
+        return np.zeros(0, np.int64)
+    arr = _integers(arr, name, "entry").copy()
+    out = (arr < 0) | (arr >= count)
+    if out.any():
+        i = int(np.flatnonzero(out)[0])
+        raise InvalidInputError(f"{name}: entry {i} refers to {of} {int(arr[i])}, out of range 0..{count - 1}")
+    return arr
+
+
+def finite_points(points: np.ndarray, name: str, noun: str) -> None:
+    """Raise as :func:`coordinates` does for the first non-finite row of (n, 2) float64
+    ``points`` that are already of that type (a Grid's, read-only: not copied)."""
+    if not np.isfinite(points).all():
+        _check_finite(np.array(points), name, noun, "coordinate")
+
+
+def positive(value: Any, what: str) -> float:
+    """``value`` as a finite Python float > 0 (:func:`real`'s rules, and the sign)."""
+    result = real(value, what)
+    if not result > 0:
+        raise InvalidInputError(f"{what} must be positive, got {result!r}")
+    return result
+
+
+def count(value: Any, what: str) -> int:
+    """``value`` as a Python int >= 0 (:func:`integer`'s rules, and the sign)."""
+    result = integer(value, what)
+    if result < 0:
+        raise InvalidInputError(f"{what} must be >= 0, got {result}")
+    return result
+
+
+# The fields of a delmesh.Grid, as the modules below grid.py know a Grid: they take it
+# as any object with these attributes (grid.py imports them; they cannot name it).
+GRID_FIELDS = ("points", "cells", "bfaces", "cell_regions", "bface_regions", "point_markers",
+               "point_attributes", "cell_attributes")
+
+
+def grid(value: Any, what: str) -> Any:
+    """``value`` if it is a Grid (has every field of :class:`~delmesh.Grid`; a Grid's
+    arrays were checked when it was made), else InvalidInputError."""
+    for name in GRID_FIELDS:
+        if not hasattr(value, name):
+            raise InvalidInputError(f"{what}: expected a delmesh.Grid, got {type(value).__name__}")
+    return value
+
+
 def fits_int32(arr: np.ndarray, what: str) -> None:
     """Raise unless the integers ``arr`` fit in int32 (what PyPI triangle and Triangle's
     files hold)."""

@@ -19,19 +19,26 @@ point from :func:`point_sums` and the boundary shares from :func:`face_shares`, 
     cells.region_areas[2]     # (n,) float64, the parts in cell region 2
     cells.boundary_lengths[1] # (n,) float64, the parts of bface region 1's faces
     cells.improper            # points whose cell is not a proper dual
+
+This module takes a Grid as any object with the Grid's fields (``inputs.grid``), and
+does not import :mod:`delmesh.grid`: the Grid's meshio methods write these cells
+(``io.meshio_io.write_voronoi_cells``), so grid.py imports this module through them.
 """
 from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Iterator, Mapping
+from typing import TYPE_CHECKING, Iterator, Mapping
 
 import numpy as np
 
+from . import inputs
 from .errors import InvalidInputError
-from .grid import Grid
 from .kernels import restricted_voronoi as _kernels
+
+if TYPE_CHECKING:
+    from .grid import Grid
 
 __all__ = ["RestrictedVoronoi", "restricted_voronoi", "dual_pieces", "point_sums", "face_lengths", "face_shares"]
 
@@ -197,6 +204,18 @@ class RestrictedVoronoi:
 _CACHE: "weakref.WeakKeyDictionary[Grid, RestrictedVoronoi]" = weakref.WeakKeyDictionary()
 
 
+def offending_cells(grid: Grid, centres: np.ndarray, obtuse: np.ndarray, right: np.ndarray,
+                    edge_factors: np.ndarray) -> np.ndarray:
+    """:func:`delmesh.checks.restricted_voronoi_offenders` from the kernels' centres,
+    obtuse and right corners (``dual_centres``) and edge factors (:func:`dual_pieces`):
+    (k,) int64, read-only."""
+    pts, cells, nb = grid.points, grid.cells, grid.neighbors
+    bad = np.zeros(len(cells), dtype=bool)
+    _kernels.centres_outside_regions(pts, cells, nb, np.ascontiguousarray(grid.cell_regions), centres, obtuse, bad)
+    _kernels.non_delaunay_cells(pts, cells, nb, edge_factors, right, bad)
+    return _readonly(np.flatnonzero(bad).astype(np.int64))
+
+
 def _readonly(arr: np.ndarray) -> np.ndarray:
     arr.setflags(write=False)
     return arr
@@ -222,14 +241,12 @@ def restricted_voronoi(grid: Grid) -> RestrictedVoronoi:
     InvalidInputError
         Not a Grid, no cells, or cells that are clockwise or have zero area.
     """
-    if not isinstance(grid, Grid):
-        raise InvalidInputError(f"restricted_voronoi: expected a delmesh.Grid, got {type(grid).__name__}")
+    inputs.grid(grid, "restricted_voronoi")
     cached = _CACHE.get(grid)
     if cached is not None:
         return cached
     if grid.n_cells == 0:
         raise InvalidInputError("restricted_voronoi: the grid has no cells")
-    from .checks import _restricted_voronoi_offenders
 
     n = grid.n_points
     pts = np.ascontiguousarray(grid.points)
@@ -249,7 +266,7 @@ def restricted_voronoi(grid: Grid) -> RestrictedVoronoi:
         lengths = face_lengths(pts, grid.bfaces)
         for s in np.unique(grid.bface_regions).tolist():
             boundary_lengths[int(s)] = _readonly(face_shares(grid.bfaces, lengths, n, grid.bface_regions == s))
-    offenders = _restricted_voronoi_offenders(grid, centres, obtuse, right, edge_factors)
+    offenders = offending_cells(grid, centres, obtuse, right, edge_factors)
     improper = np.unique(cells[offenders]).astype(np.int64)
     record = RestrictedVoronoi(
         vertices=_readonly(vertices), offsets=_readonly(offsets), areas=_readonly(areas),

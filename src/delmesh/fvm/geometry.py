@@ -34,6 +34,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .. import inputs
 from ..errors import InvalidInputError
 from ..grid import Grid
 from ..voronoi_cells import dual_pieces, face_lengths, face_shares, point_sums
@@ -196,8 +197,7 @@ def geometry_factors(grid: Grid) -> FVGeometry:
     Raises InvalidInputError for cells that are not counterclockwise or are degenerate
     (zero area), and for boundary faces that are not edges of the cells.
     """
-    if not isinstance(grid, Grid):
-        raise InvalidInputError(f"expected a delmesh.Grid, got {type(grid).__name__}")
+    inputs.grid(grid, "fvm")
     cached = _CACHE.get(grid)
     if cached is not None:
         return cached

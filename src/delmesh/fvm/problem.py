@@ -31,6 +31,7 @@ from typing import Union
 import numpy as np
 import scipy.sparse as sp
 
+from .. import inputs
 from ..errors import InvalidInputError
 from ..grid import Grid
 from .geometry import NEGATIVE_TOL, FVGeometry, geometry_factors
@@ -75,9 +76,7 @@ class Field:
             if self.arity == 3 and not allow_time:
                 raise InvalidInputError(f"{what}: must not depend on t (give a function of (x, y))")
         elif isinstance(value, numbers.Real) and not isinstance(value, bool):
-            value = float(value)
-            if not np.isfinite(value):
-                raise InvalidInputError(f"{what}: {value} is not a finite number")
+            value = inputs.real(value, what)
             self.arity = 0
         else:
             raise InvalidInputError(f"{what}: expected a number or a function, got {type(value).__name__}")
@@ -316,8 +315,7 @@ class Discretization:
         fields = {r: fl for r, fl in self.delta.items()}
         if all(fl.is_constant for fl in fields.values()) and len({fl.value for fl in fields.values()}) == 1:
             d = next(iter(fields.values())).value
-            if d <= 0:
-                raise InvalidInputError(f"delta must be positive, got {d}")
+            inputs.positive(d, "delta")
             return d * geom.edge_factors
         weights = np.empty_like(geom.cell_edge_factors)
         cells, pts = geom.cells, self.grid.points
@@ -325,8 +323,7 @@ class Discretization:
             mask = geom.cell_regions == region
             if fl.is_constant:
                 d = fl.value
-                if d <= 0:
-                    raise InvalidInputError(f"delta in region {region} must be positive, got {d}")
+                inputs.positive(d, f"delta in region {region}")
                 weights[mask] = d * geom.cell_edge_factors[mask]
                 continue
             c = cells[mask]

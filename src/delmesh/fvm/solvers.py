@@ -8,6 +8,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .. import inputs
 from ..errors import InvalidInputError
 from ..grid import Grid
 from . import _kernels
@@ -240,8 +241,7 @@ def solve_transient(grid: Grid, *, delta=1.0, f=0.0, bc: Mapping[int, BoundaryCo
     """
     disc = Discretization(grid, delta, f, bc if bc is not None else {}, default_bc)
     for name, val in (("t_end", t_end), ("dt", dt), ("t0", t0), ("tol", tol), ("atol", atol)):
-        if not np.isfinite(val):
-            raise InvalidInputError(f"{name}: {val} is not finite")
+        inputs.real(val, name)
     if not t_end > t0:
         raise InvalidInputError(f"t_end = {t_end} must be greater than t0 = {t0}")
     if not dt > 0:

@@ -19,7 +19,7 @@ cell_attributes[:, j]      cell data ``"cell_attribute_<j>"`` (0 on the lines;
 
 Further point data (a solution, say) and cell data (per triangle; the line rows get
 NaN, or 0 for integer data) travel beside the grid's own: ``to_meshio`` and ``write``
-take them, ``from_meshio`` and ``read`` give them back with ``with_data=True``.
+take them, ``Grid.from_meshio`` and ``Grid.read`` give them back with ``with_data=True``.
 
 Formats: VTU / VTK for ParaView, Gmsh ``.msh``, XDMF (``.xdmf``; meshio needs h5py for
 it, even for inline XML data), and anything else meshio writes, with the ``"region"``
@@ -66,7 +66,14 @@ The restricted Voronoi cells (the finite volume control volumes,
 :func:`delmesh.restricted_voronoi`) go into a file of their own, as ``"polygon"`` cells
 with their areas as cell data: :func:`write_voronoi_cells`.
 
-meshio is imported when a function here is called, never at ``import delmesh``.
+This module knows a Grid by its fields only (``inputs.grid``): :mod:`delmesh.grid`
+imports it, so it never imports the Grid class. Writing takes a Grid; reading returns
+the Grid's fields (:func:`grid_fields`, :func:`read_fields`), which
+:meth:`Grid.from_meshio <delmesh.Grid.from_meshio>` and :meth:`Grid.read
+<delmesh.Grid.read>` make a Grid of.
+
+meshio is imported when a function here is called (a lazy import of an optional
+package), never at ``import delmesh``.
 """
 from __future__ import annotations
 
@@ -78,14 +85,16 @@ from typing import TYPE_CHECKING, Any, BinaryIO, Mapping
 
 import numpy as np
 
+from .. import inputs
 from ..errors import InvalidInputError
+from ..voronoi_cells import restricted_voronoi
 
 if TYPE_CHECKING:  # pragma: no cover
     import meshio
 
     from ..grid import Grid
 
-__all__ = ["write", "read", "to_meshio", "from_meshio", "voronoi_cells_to_meshio", "write_voronoi_cells"]
+__all__ = ["write", "read_fields", "to_meshio", "grid_fields", "voronoi_cells_to_meshio", "write_voronoi_cells"]
 
 _INSTALL_HINT = "pip install delmesh[io]  (or: pip install meshio)"
 
@@ -123,13 +132,6 @@ def _file_format(path: str, file_format: str | None) -> str | None:
 
 def _is_xdmf(path: str, file_format: str | None) -> bool:
     return file_format == "xdmf" or (file_format is None and path.lower().endswith((".xdmf", ".xmf")))
-
-
-def _check_grid(grid, what: str):
-    from ..grid import Grid
-
-    if not isinstance(grid, Grid):
-        raise InvalidInputError(f"{what}: expected a delmesh.Grid, got {type(grid).__name__}")
 
 
 def _grid_data(grid: "Grid", point_data: Mapping[str, Any] | None, cell_data: Mapping[str, Any] | None,
@@ -206,7 +208,7 @@ def to_meshio(grid: "Grid", point_data: Mapping[str, Any] | None = None,
         meshio is not installed.
     """
     meshio = _meshio()
-    _check_grid(grid, "write")
+    inputs.grid(grid, "write")
     if gmsh and cell_data:
         raise InvalidInputError(
             "write: Gmsh 2.2 files hold no cell_data here: meshio 5.3 cannot read Gmsh 2.2 element data "
@@ -273,7 +275,7 @@ def write(grid: "Grid", path: str | os.PathLike, file_format: str | None = None,
         binary = kwargs.pop("binary", True)
         if kwargs:
             raise InvalidInputError(f"write: Gmsh 4.1 takes only the keyword binary, not {sorted(kwargs)}")
-        _check_grid(grid, "write")
+        inputs.grid(grid, "write")
         pdata, cdata = _grid_data(grid, point_data, cell_data)
         _write_gmsh41(path, grid, pdata, cdata, binary=bool(binary))
         return
@@ -470,18 +472,9 @@ def _write_gmsh41(path: str, grid: "Grid", pdata: Mapping[str, np.ndarray], cdat
 # ---------------------------------------------------------------------------
 
 
-def _as_int(values, what: str) -> np.ndarray:
-    arr = np.asarray(values).reshape(len(values), -1)[:, 0]
-    if np.issubdtype(arr.dtype, np.integer):
-        return arr.astype(np.int64)
-    rounded = np.round(arr.astype(np.float64))
-    if not np.isfinite(rounded).all() or not np.array_equal(rounded, arr):
-        raise InvalidInputError(f"{what} must be integers")
-    return rounded.astype(np.int64)
-
-
-def from_meshio(mesh: "meshio.Mesh", name: str = "<mesh>", *, with_data: bool = False):
-    """The Grid of a ``meshio.Mesh`` (see the module docstring for the rules).
+def grid_fields(mesh: "meshio.Mesh", name: str = "<mesh>") -> tuple[dict, dict, dict]:
+    """The Grid of a ``meshio.Mesh`` as the Grid's fields (see the module docstring for
+    the rules); :meth:`Grid.from_meshio <delmesh.Grid.from_meshio>` makes the Grid.
 
     Parameters
     ----------
@@ -492,37 +485,30 @@ def from_meshio(mesh: "meshio.Mesh", name: str = "<mesh>", *, with_data: bool = 
         ``"medit:ref"``; point data ``"marker"``, ``"attribute_<j>"``; cell data
         ``"cell_attribute_<j>"``.
     name : str, default "<mesh>"
-        What error messages call the mesh (``read`` passes the file name).
-    with_data : bool, default False
-        Also return the point and triangle cell data that the Grid does not hold.
+        What error messages about the mesh's cell types call it (``read_fields`` passes
+        the file name).
 
     Returns
     -------
-    Grid or tuple of (Grid, dict, dict)
-        The grid: points (n, 2) float64, cells (m, 3) int64 counterclockwise, bfaces
-        (k, 2) int64 from the line cells (else the boundary edges), regions (m,) and
-        (k,) int64. With ``with_data``: also ``{name: (n,) or (n, c) array}`` of the
-        remaining point data and ``{name: (m,) or (m, c) array}`` of the remaining cell
-        data, rows of the triangles only, native byte order.
+    fields : dict
+        The keyword arguments of :class:`~delmesh.Grid`: points (n, 2) float64, cells
+        (m, 3) int64 counterclockwise, bfaces (k, 2) int64 from the line cells (else the
+        boundary edges), regions (m,) and (k,) int64, markers and attributes.
+    point_data : dict
+        ``{name: (n,) or (n, c) array}``: the point data the Grid does not hold.
+    cell_data : dict
+        ``{name: (m,) or (m, c) array}``: the cell data the Grid does not hold, rows of
+        the triangles only, native byte order.
 
     Raises
     ------
     InvalidInputError
-        A mesh that is not planar, has no triangles, has cells of another type, refers
-        to points that do not exist, or has regions or markers that are not integers.
+        A mesh that is not planar, has no triangles or has cells of another type, and
+        what :class:`~delmesh.Grid` rejects (non-finite coordinates, cells that refer to
+        points that do not exist, regions or markers that are not integers), with the
+        Grid's messages.
     """
-    from ..grid import Grid
-
-    points = np.asarray(mesh.points, dtype=np.float64)
-    if points.ndim != 2 or points.shape[1] not in (2, 3):
-        raise InvalidInputError(f"{name}: points of shape {points.shape}, expected (n, 2) or (n, 3)")
-    if points.shape[1] == 3:
-        if np.any(points[:, 2] != 0.0):
-            raise InvalidInputError(
-                f"{name}: not a planar mesh in the xy plane: z ranges over "
-                f"[{points[:, 2].min():.6g}, {points[:, 2].max():.6g}]"
-            )
-        points = points[:, :2]
+    points = inputs.planar_points(mesh.points, "Grid.points", "point")
     n = len(points)
 
     region_key = next((key for key in REGION_KEYS if key in mesh.cell_data), None)
@@ -543,20 +529,20 @@ def from_meshio(mesh: "meshio.Mesh", name: str = "<mesh>", *, with_data: bool = 
     def gather(blocks, width):
         if not blocks:
             return np.zeros((0, width), dtype=np.int64)
-        return np.concatenate([np.asarray(d, dtype=np.int64).reshape(-1, width) for _, d in blocks])
+        return np.concatenate([np.asarray(d).reshape(-1, width) for _, d in blocks])
 
     def data_of(blocks, key):
         return np.concatenate([np.asarray(mesh.cell_data[key][b]).reshape(len(d), -1) for b, d in blocks])
 
-    cells = gather(tri_blocks, 3)
-    bfaces = gather(line_blocks, 2)
-    for what, arr in (("triangle", cells), ("line", bfaces)):
-        if len(arr) and (arr.min() < 0 or arr.max() >= n):
-            raise InvalidInputError(f"{name}: {what} cells refer to points outside 0..{n - 1}")
-    cell_regions = _as_int(data_of(tri_blocks, region_key), f"{name}: cell data {region_key!r}") if region_key else None
-    bface_regions = None
-    if line_blocks and region_key:
-        bface_regions = _as_int(data_of(line_blocks, region_key), f"{name}: cell data {region_key!r}")
+    # (the Grid's own rules, checked here already: the orientation below needs them)
+    cells = inputs.index_rows(gather(tri_blocks, 3), "Grid.cells", 3, n, "cell")
+    bfaces = inputs.index_rows(gather(line_blocks, 2), "Grid.bfaces", 2, n, "bface")
+    m, k = len(cells), len(bfaces)
+    cell_regions = bface_regions = None
+    if region_key:
+        cell_regions = inputs.markers(data_of(tri_blocks, region_key)[:, 0], m, "Grid.cell_regions", "cell")
+        if line_blocks:
+            bface_regions = inputs.markers(data_of(line_blocks, region_key)[:, 0], k, "Grid.bface_regions", "bface")
 
     # Counterclockwise cells.
     p = points
@@ -572,24 +558,23 @@ def from_meshio(mesh: "meshio.Mesh", name: str = "<mesh>", *, with_data: bool = 
     markers = None
     pdata = dict(mesh.point_data)
     if "marker" in pdata:
-        markers = _as_int(pdata.pop("marker"), f"{name}: point data 'marker'")
+        markers = np.asarray(pdata.pop("marker"))
+        markers = markers.reshape(len(markers), -1)[:, 0] if markers.ndim == 2 else markers
     attr_names = sorted((key for key in pdata if key.startswith("attribute_") and key[10:].isdigit()), key=lambda s: int(s[10:]))
     attr_names = [key for i, key in enumerate(attr_names) if key == f"attribute_{i}"]
-    point_attributes = np.column_stack([np.asarray(pdata.pop(key), dtype=np.float64).reshape(n) for key in attr_names]) if attr_names else None
+    point_attributes = np.column_stack([np.asarray(pdata.pop(key)).reshape(n) for key in attr_names]) if attr_names else None
     cnames = [key for key in mesh.cell_data if key.startswith("cell_attribute_") and key[15:].isdigit()]
     cnames = sorted(cnames, key=lambda s: int(s[15:]))
     cnames = [key for i, key in enumerate(cnames) if key == f"cell_attribute_{i}"]
-    cell_attributes = np.column_stack([data_of(tri_blocks, key)[:, 0].astype(np.float64) for key in cnames]) if cnames else None
+    cell_attributes = np.column_stack([data_of(tri_blocks, key)[:, 0] for key in cnames]) if cnames else None
 
-    grid = Grid(points=points, cells=cells, bfaces=bfaces, cell_regions=cell_regions, bface_regions=bface_regions,
-                point_markers=markers, point_attributes=point_attributes, cell_attributes=cell_attributes)
-    if not with_data:
-        return grid
+    fields = dict(points=points, cells=cells, bfaces=bfaces, cell_regions=cell_regions, bface_regions=bface_regions,
+                  point_markers=markers, point_attributes=point_attributes, cell_attributes=cell_attributes)
     skip = set(REGION_KEYS) | {"gmsh:geometrical"} | set(cnames)
     cdata = {key: data_of(tri_blocks, key).reshape((len(cells),) + np.shape(mesh.cell_data[key][tri_blocks[0][0]])[1:])
              for key in mesh.cell_data if key not in skip}
     pdata.pop("gmsh:dim_tags", None)
-    return grid, {key: _native(v) for key, v in pdata.items()}, {key: _native(v) for key, v in cdata.items()}
+    return fields, {key: _native(v) for key, v in pdata.items()}, {key: _native(v) for key, v in cdata.items()}
 
 
 def _native(values) -> np.ndarray:
@@ -608,8 +593,9 @@ def _boundary_edges(cells: np.ndarray, n: int) -> np.ndarray:
     return directed[once]
 
 
-def read(path: str | os.PathLike, file_format: str | None = None, *, with_data: bool = False):
-    """Read a triangle mesh with meshio into a Grid (see the module docstring).
+def read_fields(path: str | os.PathLike, file_format: str | None = None) -> tuple[dict, dict, dict]:
+    """Read a triangle mesh with meshio, as a Grid's fields (see the module docstring);
+    :meth:`Grid.read <delmesh.Grid.read>` makes the Grid.
 
     Parameters
     ----------
@@ -618,14 +604,12 @@ def read(path: str | os.PathLike, file_format: str | None = None, *, with_data: 
     file_format : str, optional
         A meshio format name; by default from the extension (``.msh`` is Gmsh, any
         version).
-    with_data : bool, default False
-        Also return the file's point and triangle cell data other than what the Grid
-        holds (a solution, say); see :func:`from_meshio`.
 
     Returns
     -------
-    Grid or tuple of (Grid, dict, dict)
-        As :func:`from_meshio`.
+    tuple of (dict, dict, dict)
+        As :func:`grid_fields`: the Grid's fields and the file's other point and cell
+        data (a solution, say).
 
     Raises
     ------
@@ -633,7 +617,7 @@ def read(path: str | os.PathLike, file_format: str | None = None, *, with_data: 
         No such file.
     InvalidInputError
         meshio cannot read the file, or its mesh is no triangle mesh (see
-        :func:`from_meshio`).
+        :func:`grid_fields`).
     ImportError
         meshio (or, for XDMF, h5py) is not installed.
     """
@@ -656,7 +640,7 @@ def read(path: str | os.PathLike, file_format: str | None = None, *, with_data: 
     except (meshio.ReadError, SystemExit, ValueError, KeyError, IndexError, EOFError) as exc:
         details = " ".join(" ".join(said.getvalue().split()).replace(path, "").split()) or str(exc) or type(exc).__name__
         raise InvalidInputError(f"{path}: meshio cannot read this file ({details})") from None
-    return from_meshio(mesh, path, with_data=with_data)
+    return grid_fields(mesh, path)
 
 
 # ---------------------------------------------------------------------------
@@ -692,8 +676,7 @@ def voronoi_cells_to_meshio(grid: "Grid") -> "meshio.Mesh":
         meshio is not installed.
     """
     meshio = _meshio()
-    _check_grid(grid, "write_voronoi_cells")
-    from ..voronoi_cells import restricted_voronoi
+    inputs.grid(grid, "write_voronoi_cells")
 
     rv = restricted_voronoi(grid)
     xy, index = np.unique(rv.vertices, axis=0, return_inverse=True)

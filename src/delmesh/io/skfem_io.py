@@ -15,7 +15,7 @@ bface region r         ``mesh.boundaries[name]``: the indices (into
 **Names.** Region ``r`` is called ``"region<r>"`` (``"region1"``, ``"region-2"``),
 cell regions in ``subdomains`` and bface regions in ``boundaries``, unless a mapping
 ``{region: name}`` names it otherwise. Reading back, a name is turned into a region
-number by the mapping ``{name: region}`` given to :func:`from_skfem`, else by the same
+number by the mapping ``{name: region}`` given to ``Grid.from_skfem``, else by the same
 ``"region<r>"`` rule; any other name is an error that says which mapping to pass.
 
 **Orientation.** A bface ``(a, b)`` has its "own" cell on its left (for the
@@ -46,7 +46,12 @@ no-flux boundary both in scikit-fem and in :mod:`delmesh.fvm`), a facet in two
 boundaries gives two bfaces. Clockwise elements are turned counterclockwise. For a
 quadratic ``MeshTri2`` the vertices are kept and the midpoint nodes dropped.
 
-scikit-fem is imported when a function here is called, never at ``import delmesh``.
+This module knows a Grid by its fields only (``inputs.grid``): :mod:`delmesh.grid`
+imports it, so it never imports the Grid class; :func:`grid_fields` returns the
+fields :meth:`Grid.from_skfem <delmesh.Grid.from_skfem>` makes a Grid of.
+
+scikit-fem is imported when a function here is called (a lazy import of an optional
+package), never at ``import delmesh``.
 """
 from __future__ import annotations
 
@@ -55,6 +60,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 
+from .. import inputs
 from ..errors import InvalidInputError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -62,7 +68,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from ..grid import Grid
 
-__all__ = ["to_skfem", "from_skfem", "region_name"]
+__all__ = ["to_skfem", "grid_fields", "region_name"]
 
 _INSTALL_HINT = "pip install delmesh[fem]  (or: pip install scikit-fem)"
 _NAME = re.compile(r"region(-?[0-9]+)")
@@ -182,10 +188,7 @@ def to_skfem(grid: "Grid", subdomains: Mapping[int, str] | None = None,
         scikit-fem is not installed.
     """
     skfem = _skfem()
-    from ..grid import Grid
-
-    if not isinstance(grid, Grid):
-        raise InvalidInputError(f"to_skfem: expected a delmesh.Grid, got {type(grid).__name__}")
+    inputs.grid(grid, "to_skfem")
     if grid.n_cells == 0:
         raise InvalidInputError("to_skfem: the grid has no cells; a scikit-fem mesh needs at least one")
     n = grid.n_points
@@ -212,7 +215,7 @@ def to_skfem(grid: "Grid", subdomains: Mapping[int, str] | None = None,
         left = _left_cells(cells, bfaces, n)
         f2t = np.asarray(mesh.f2t)
         ori = ((f2t[1, facet_of] == left) & (f2t[0, facet_of] != left) & (left >= 0)).astype(np.int32)
-        from skfem.generic_utils import OrientedBoundary
+        from skfem.generic_utils import OrientedBoundary  # (scikit-fem: an optional package)
 
         for r, name in face_names.items():
             mine = grid.bface_regions == r
@@ -240,24 +243,21 @@ def _number(name: str, mapping: Mapping[str, int], what: str, key: str) -> int:
     return int(match.group(1))
 
 
-def _indices(values, length: int, what: str) -> np.ndarray:
+def _indices(values, length: int, what: str, noun: str) -> np.ndarray:
+    """A subdomain's or boundary's members: a boolean mask, or numbers (inputs.indices)."""
     arr = np.asarray(values)
     if arr.dtype == bool:
         if arr.shape != (length,):
             raise InvalidInputError(f"from_skfem: {what}: a boolean mask of shape {arr.shape}, expected ({length},)")
         return np.nonzero(arr)[0]
-    arr = arr.reshape(-1)
-    if len(arr) and not np.issubdtype(arr.dtype, np.integer):
-        raise InvalidInputError(f"from_skfem: {what}: indices of dtype {arr.dtype}, expected integers")
-    arr = arr.astype(np.int64)
-    if len(arr) and (arr.min() < 0 or arr.max() >= length):
-        raise InvalidInputError(f"from_skfem: {what}: indices outside 0..{length - 1}")
-    return arr
+    return inputs.indices(arr, length, f"from_skfem: {what}", noun)
 
 
-def from_skfem(mesh: "skfem.MeshTri", subdomains: Mapping[str, int] | None = None,
-               boundaries: Mapping[str, int] | None = None, *, default_region: int = 1) -> "Grid":
-    """The Grid of a scikit-fem triangle mesh (see the module docstring for the rules).
+def grid_fields(mesh: "skfem.MeshTri", subdomains: Mapping[str, int] | None = None,
+                boundaries: Mapping[str, int] | None = None, *, default_region: int = 1) -> dict:
+    """The Grid of a scikit-fem triangle mesh as the Grid's fields (see the module
+    docstring for the rules); :meth:`Grid.from_skfem <delmesh.Grid.from_skfem>` makes
+    the Grid.
 
     Parameters
     ----------
@@ -274,7 +274,8 @@ def from_skfem(mesh: "skfem.MeshTri", subdomains: Mapping[str, int] | None = Non
 
     Returns
     -------
-    Grid
+    dict
+        The keyword arguments of :class:`~delmesh.Grid`:
         points (n, 2) float64 from ``mesh.p``; cells (m, 3) int64, counterclockwise;
         cell_regions (m,) int64; bfaces (k, 2) int64, each with its inside cell on the
         left, grouped by boundary in the order of ``mesh.boundaries``; bface_regions (k,)
@@ -284,13 +285,13 @@ def from_skfem(mesh: "skfem.MeshTri", subdomains: Mapping[str, int] | None = Non
     ------
     InvalidInputError
         Not a triangle mesh, a name without a region number, a cell in two subdomains
-        of different regions, or indices out of range.
+        of different regions, indices out of range, and what :class:`~delmesh.Grid`
+        rejects (non-finite coordinates, cells that refer to points that do not exist),
+        with the Grid's messages.
     ImportError
         scikit-fem is not installed.
     """
     skfem = _skfem()
-    from ..grid import Grid
-
     if not isinstance(mesh, skfem.MeshTri1):
         raise InvalidInputError(f"from_skfem: expected a scikit-fem triangle mesh (MeshTri), got {type(mesh).__name__}")
     t = np.asarray(mesh.t)
@@ -298,18 +299,20 @@ def from_skfem(mesh: "skfem.MeshTri", subdomains: Mapping[str, int] | None = Non
     if t.ndim != 2 or t.shape[0] != 3 or doflocs.ndim != 2 or doflocs.shape[0] != 2:
         raise InvalidInputError(f"from_skfem: t of shape {t.shape} and p of shape {doflocs.shape}, "
                                 "expected (3, m) and (2, n)")
-    points = doflocs.T if mesh.elem is skfem.ElementTriP1 else doflocs[:, :mesh.nvertices].T
+    points = inputs.coordinates(doflocs.T if mesh.elem is skfem.ElementTriP1 else doflocs[:, :mesh.nvertices].T,
+                                "Grid.points", "point")
     m = t.shape[1]
-    cells = np.array(t.T, dtype=np.int64)
+    # (the Grid's own rules, checked here already: the orientation below needs them)
+    cells = inputs.index_rows(np.ascontiguousarray(t.T), "Grid.cells", 3, len(points), "cell").copy()
     a, b, c = points[cells[:, 0]], points[cells[:, 1]], points[cells[:, 2]]
     cw = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]) < 0
     cells[cw] = cells[cw][:, [0, 2, 1]]
 
-    cell_regions = np.full(m, int(default_region), dtype=np.int64)
+    cell_regions = np.full(m, inputs.integer(default_region, "from_skfem: default_region"), dtype=np.int64)
     assigned = np.full(m, False)
     for name, elements in (mesh.subdomains or {}).items():
         r = _number(name, subdomains or {}, "subdomain", "subdomains")
-        idx = _indices(elements, m, f"subdomain {name!r}")
+        idx = _indices(elements, m, f"subdomain {name!r}", "element")
         clash = assigned[idx] & (cell_regions[idx] != r)
         if clash.any():
             e = int(idx[np.nonzero(clash)[0][0]])
@@ -330,7 +333,7 @@ def from_skfem(mesh: "skfem.MeshTri", subdomains: Mapping[str, int] | None = Non
     else:
         for name, facet_set in mesh.boundaries.items():
             r = _number(name, boundaries or {}, "boundary", "boundaries")
-            idx = _indices(facet_set, nf, f"boundary {name!r}")
+            idx = _indices(facet_set, nf, f"boundary {name!r}", "facet")
             ori = getattr(facet_set, "ori", None)
             ori = np.zeros(len(idx), dtype=np.int64) if ori is None else np.asarray(ori, dtype=np.int64).reshape(-1)
             if len(ori) != len(idx) or (len(ori) and not np.isin(ori, (0, 1)).all()):
@@ -350,4 +353,4 @@ def from_skfem(mesh: "skfem.MeshTri", subdomains: Mapping[str, int] | None = Non
         # (x, y) runs counterclockwise in its own cell when y follows x in the cell's cycle
         follows = ((own == x) & (np.roll(own, -1, axis=1) == y)).any(axis=1)
         bfaces[~follows] = bfaces[~follows][:, ::-1]
-    return Grid(points=points, cells=cells, bfaces=bfaces, cell_regions=cell_regions, bface_regions=bface_regions)
+    return dict(points=points, cells=cells, bfaces=bfaces, cell_regions=cell_regions, bface_regions=bface_regions)
