@@ -14,8 +14,23 @@ import time
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 
-from .errors import DelmeshError, InvalidInputError, OptionsError
+import delmesh
+
+from . import inputs, mesher
+from .checks import format_summary
+from .compat import triangle as compat
+from .errors import DelmeshError, InvalidInputError, OptionsError, TriangleFileError
+from .grid import Grid
+from .improve import improve
+from .io import triangle_files as tf
+from .kernels import _engine
+from .mesher import MeshArrays, second_order_mesh
 from .options import SWITCH_HELP, Options
+from .plotting import _matplotlib
+from .plotting import plot as draw
+from .quality import quality_statistics
+from .voronoi_cells import restricted_voronoi
+from .voronoi_diagram import voronoi as compute_voronoi
 
 USAGE = "usage: delmesh [-switches] input[.node]   (or: delmesh show ..., delmesh improve ..., delmesh --compile)"
 
@@ -42,7 +57,6 @@ class _Input:
     """
 
     def __init__(self, source: str, options: Options):
-        from .io import triangle_files as tf
 
         self.source = source
         self.path = tf.resolve_input(source, options.pslg)
@@ -158,8 +172,6 @@ def output_files(stem: str, grid, options: Options, command: str, first_index: i
     base of the input file)."""
     import numpy as np
 
-    from .io import triangle_files as tf
-    from .voronoi_diagram import voronoi as compute_voronoi
 
     base = 0 if options.zero_based else first_index
     points, cells = grid.points, grid.cells
@@ -167,7 +179,6 @@ def output_files(stem: str, grid, options: Options, command: str, first_index: i
     if options.order == 2:  # -o2: six-node triangles; .edge/.neigh/.poly keep the corners
         six = grid.second_order
         if six is None:  # a Grid not made by mesher.run with o2
-            from .mesher import MeshArrays, second_order_mesh
 
             six = second_order_mesh(MeshArrays(grid.points, grid.cells, grid.neighbors, grid.bfaces,
                                                grid.bface_regions, grid.point_markers, grid.point_attributes,
@@ -236,8 +247,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     source = files[0]
     say = (lambda *a: None) if options.quiet else (lambda *a: print(*a))
     try:
-        from . import inputs, mesher
-        from .io import triangle_files as tf
 
         started = time.perf_counter()
         given = _Input(source, options)
@@ -284,7 +293,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_ERROR
     say(f"{source}: {grid.n_points} vertices, {grid.n_cells} triangles")
     if report.checks is not None:  # -C
-        from .checks import format_summary
 
         say("Checks of the final mesh (-C):")
         for line in format_summary(report.checks):
@@ -293,7 +301,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         say("Statistics:")
         for line in report.lines():
             say(line)
-        from .quality import quality_statistics
 
         say(quality_statistics(grid).format())
         say("Wrote: " + ", ".join(path for path, _ in files_out))
@@ -325,9 +332,7 @@ def _compile_jobs() -> list[tuple[str, Callable[[], object]]]:
     the compat layer use (numba compiles each on first call and caches it)."""
     import numpy as np
 
-    import delmesh
-    from delmesh import fvm
-    from delmesh.compat import triangle as compat
+    fvm = delmesh.fvm  # (the package's lazy attribute: scipy only for --compile)
 
     points = np.random.default_rng(0).random((40, 2))
     square = {"vertices": np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]], float),
@@ -359,7 +364,6 @@ def compile_main(argv: Sequence[str]) -> int:
     if argv:
         print("usage: delmesh --compile", file=sys.stderr)
         return EXIT_USAGE
-    from delmesh.kernels import _engine
 
     started = time.perf_counter()
     jobs = _compile_jobs()
@@ -398,9 +402,6 @@ def _show_grid(stem: str):
     """The Grid of stem.node + stem.ele (+ stem.poly), and the base of their numbering."""
     import numpy as np
 
-    from .errors import TriangleFileError
-    from .grid import Grid
-    from .io import triangle_files as tf
 
     for ext in (".node", ".ele"):
         if not os.path.isfile(stem + ext):
@@ -526,8 +527,6 @@ def show_main(argv: Sequence[str]) -> int:
         if os.path.isdir(output):
             raise OptionsError(f"cannot write the picture {output}: it is a directory")
         grid, base = _show_grid(stem)
-        from .plotting import _matplotlib
-        from .plotting import plot as draw
 
         _matplotlib()  # the ImportError naming the 'plot' extra
         import tempfile
@@ -559,7 +558,6 @@ def show_main(argv: Sequence[str]) -> int:
             os.remove(tmp)
     note = ""
     if voronoi == "restricted":
-        from .voronoi_cells import restricted_voronoi
 
         note = f", {len(restricted_voronoi(grid).improper)} improper Voronoi cells"
     print(f"{stem}: {grid.n_points} vertices, {grid.n_cells} triangles, {len(grid.bfaces)} boundary faces{note} -> {output}")
@@ -616,7 +614,6 @@ def improve_main(argv: Sequence[str]) -> int:
         stem = os.path.splitext(stem)[0]
     command = "improve " + " ".join(argv)
     try:
-        from .io import triangle_files as tf
 
         for ext in (".node", ".ele"):
             if not os.path.isfile(stem + ext):
@@ -631,7 +628,6 @@ def improve_main(argv: Sequence[str]) -> int:
             holes = poly.holes if len(poly.holes) else None
             regions = poly.regions if len(poly.regions) else None
         out_stem = tf.output_stem(stem, True)
-        from .improve import improve
 
         with _log_on_stderr(not quiet):
             improved, report = improve(grid, method, iterations, slide=slide, tol=tol, return_report=True)

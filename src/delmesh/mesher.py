@@ -20,11 +20,13 @@ import numpy as np
 
 from . import inputs
 from .errors import CompatibilityWarning, InternalError, InvalidInputError, MeshCheckWarning, OptionsError
+from .checks import check_all, describe_failure
 from .grid import Grid, signed_areas
 from .inputs import HELPER_MARKER, PSLG
 from .io import triangle_files as _files
 from .options import Options
 from .pslg import IdentityCache, Refinement, constrained_delaunay, validation_enabled
+from .second_order import SecondOrderMesh, to_second_order
 from .kernels import pipeline as _pipeline
 from .kernels.sort import hilbert_levels
 
@@ -136,8 +138,6 @@ def second_order_mesh(arrays: MeshArrays):
     """-o2: the six-node mesh of a finished mesh (a SecondOrderMesh; see Grid.second_order).
     The one place -o2 is applied: triangulate's Grid, the CLI's files and the PyPI-triangle
     drop-in all take it from here."""
-    from .second_order import SecondOrderMesh, to_second_order
-
     return SecondOrderMesh(*to_second_order(arrays.points, arrays.cells, arrays.neighbors, arrays.bfaces,
                                             arrays.bface_regions, arrays.point_markers, arrays.point_attributes))
 
@@ -221,8 +221,6 @@ def _kept_interior_constraints(data: PSLG | None) -> bool:
 def _check_mesh(arrays: MeshArrays, promised: Sequence[str]) -> dict[str, dict]:
     """-C: check_all on the mesh; one MeshCheckWarning naming every promised property
     that fails. Returns check_all's dict, each entry with "promised" added."""
-    from .checks import check_all, describe_failure
-
     copies = MeshArrays(*(None if a is None else a.copy() for a in arrays))
     summary = check_all(copies.grid())
     failures = []

@@ -24,6 +24,9 @@ import sys
 import numpy as np
 
 from .errors import InvalidInputError
+from .grid import Grid
+from .voronoi_cells import restricted_voronoi
+from .voronoi_diagram import voronoi as compute_voronoi
 
 __all__ = ["plot", "region_colors"]
 
@@ -114,8 +117,6 @@ def _clip_to_box(start, direction, t_max, box):
 
 def _voronoi_segments(grid, kind, box):
     """(s, 2, 2) segments of the Voronoi picture."""
-    from .voronoi_diagram import voronoi as compute_voronoi
-
     if kind == "restricted":
         return _restricted_segments(grid)[0]
     vor = compute_voronoi(grid)
@@ -134,8 +135,6 @@ def _voronoi_segments(grid, kind, box):
 def _restricted_segments(grid):
     """The sides of the restricted Voronoi cells (:func:`delmesh.restricted_voronoi`),
     each once: (s, 2, 2) of all cells, and (s', 2, 2) of the improper cells only."""
-    from .voronoi_cells import restricted_voronoi
-
     rv = restricted_voronoi(grid)
     v = np.asarray(rv.vertices)
     sizes = rv.sizes
@@ -279,8 +278,6 @@ def plot(
     from matplotlib.collections import LineCollection, PolyCollection
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
-
-    from .grid import Grid
 
     if not isinstance(grid, Grid):
         raise InvalidInputError(f"plot: expected a delmesh.Grid, got {type(grid).__name__}")

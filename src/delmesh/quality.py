@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .kernels.predicates import orient2d
+
 __all__ = ["QualityStats", "quality_statistics", "triangle_measures", "ANGLE_BIN_EDGES", "ASPECT_RATIO_BIN_EDGES"]
 
 #: Edges of the angle-histogram bins in degrees: 0, 10, ..., 180 (18 bins).
@@ -82,8 +84,6 @@ def triangle_measures(points, cells) -> dict[str, np.ndarray]:
     twice_area = np.abs(left - right)
     doubtful = np.flatnonzero(twice_area <= _ORIENT_ERRBOUND * (np.abs(left) + np.abs(right)) + 2.0**-1000)
     if len(doubtful):
-        from .kernels.predicates import orient2d
-
         a, b, d = corners[doubtful, 0], corners[doubtful, 1], corners[doubtful, 2]
         twice_area[doubtful] = [abs(orient2d(*row)) for row in np.column_stack([a, b, d]).tolist()]
     angles = np.degrees(np.arctan2(twice_area[:, None], dot))

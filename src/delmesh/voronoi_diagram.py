@@ -5,7 +5,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .grid import Grid
 from .kernels import voronoi as _voronoi
+from .triangulation import triangulate_points
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,8 +122,6 @@ def voronoi(points) -> Voronoi:
     >>> vor.cell_open.tolist()
     [True, True, True, True, False]
     """
-    from .grid import Grid
-    from .triangulation import triangulate_points
 
     if isinstance(points, Grid):
         return voronoi_of_triangulation(points.points, points.cells, points.neighbors)

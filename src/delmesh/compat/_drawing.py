@@ -1,4 +1,5 @@
-"""Drawing for the PyPI ``triangle`` drop-in: ``plot``, ``compare``, ``comparev``, ``show_data``.
+"""Drawing for the PyPI ``triangle`` drop-in: ``plot``, ``compare``, ``comparev`` (``show_data``,
+which needs the samples, is in :mod:`delmesh.compat.triangle`).
 
 The pictures are made of the same kinds of matplotlib artists, in the same colours, as
 PyPI triangle's (learnt by running it): vertices a black scatter; segments thick red
@@ -236,31 +237,3 @@ def comparev(plt, A: dict[str, Any], B: dict[str, Any], figsize: tuple[float, fl
         ticks, B drawn in A's view (the limits that fit A).
     """
     _pair(plt, A, B, 2, 1, figsize)
-
-
-def show_data(name: str) -> None:
-    """Draw the sample ``name`` (see :func:`get_data`) in a new figure and show it.
-
-    Parameters
-    ----------
-    name : str
-        A sample's name, as for :func:`get_data`.
-
-    Returns
-    -------
-    None
-        ``matplotlib.pyplot.show()`` has been called on a new figure with one axes.
-
-    Raises
-    ------
-    FileNotFoundError
-        No sample has that name.
-    """
-    import matplotlib.pyplot as plt
-
-    from .triangle import get_data
-
-    data = get_data(name)
-    fig = plt.figure()
-    plot(fig.add_subplot(), **data)
-    plt.show()

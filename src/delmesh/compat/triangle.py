@@ -9,8 +9,8 @@ input raises a delmesh error (a ValueError) instead of crashing or hanging.
 Besides the meshing functions it has PyPI triangle's whole public surface: the loaders
 ``load``, ``loads`` and ``get_data`` (delmesh's own samples, and Triangle's samples read
 as text from an installed PyPI ``triangle``, whose extension is never imported), and the
-drawing functions ``plot``, ``compare``, ``comparev`` and ``show_data`` (in
-:mod:`delmesh.compat._drawing`; matplotlib is imported only when one of them is called).
+drawing functions ``plot``, ``compare``, ``comparev`` (in :mod:`delmesh.compat._drawing`)
+and ``show_data`` (here; matplotlib is imported only when one of them is called).
 
 The loaders read a ``.poly`` region line with one value after ``x y`` as PyPI triangle
 reads it: an area bound, with attribute 0 (Triangle's program takes the value as both).
@@ -35,7 +35,7 @@ from ..grid import edge_table
 from ..io import triangle_files as tf
 from ..triangulation import triangulate_points
 from ..voronoi_diagram import voronoi_of_triangulation
-from ._drawing import compare, comparev, plot, show_data
+from ._drawing import compare, comparev, plot
 
 __all__ = ["triangulate", "delaunay", "convex_hull", "voronoi", "load", "loads", "get_data",
            "plot", "compare", "comparev", "show_data"]
@@ -484,3 +484,29 @@ def get_data(name: str) -> dict[str, np.ndarray]:
         f"get_data: no sample named {name!r}: looked for {name}.{{{','.join(_FILE_KINDS)}}} in "
         f"delmesh's samples folder {own} (samples: {', '.join(_sample_names(own)) or 'none'}) "
         f"and in {where}")
+
+
+def show_data(name: str) -> None:
+    """Draw the sample ``name`` (see :func:`get_data`) in a new figure and show it.
+
+    Parameters
+    ----------
+    name : str
+        A sample's name, as for :func:`get_data`.
+
+    Returns
+    -------
+    None
+        ``matplotlib.pyplot.show()`` has been called on a new figure with one axes.
+
+    Raises
+    ------
+    FileNotFoundError
+        No sample has that name.
+    """
+    import matplotlib.pyplot as plt  # (matplotlib: an optional package)
+
+    data = get_data(name)
+    fig = plt.figure()
+    plot(fig.add_subplot(), **data)
+    plt.show()
