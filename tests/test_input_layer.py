@@ -309,3 +309,94 @@ def test_index_ranges_are_checked_alike_in_small_and_large_tables(rows):
     segments[-1, 1] = -2
     with pytest.raises(InvalidInputError, match=rf"^segments: segment {rows - 1} .* refers to vertex -2, out of"):
         delmesh.triangulate({"vertices": vertices, "segments": segments}, "p")
+
+
+# --------------------------------------------------------------------------
+# Meshes from other tools, and the functions that take a Grid
+# --------------------------------------------------------------------------
+
+TRIANGLES = np.array([[0, 1, 2], [0, 2, 3]])
+
+
+def _meshio_mesh(points, cells, **cell_data):
+    meshio = pytest.importorskip("meshio")
+    return meshio.Mesh(np.column_stack([points, np.zeros(len(points))]), [("triangle", cells)],
+                       cell_data={key: [np.asarray(v)] for key, v in cell_data.items()})
+
+
+def _skfem_grid(points, cells, **_):
+    skfem = pytest.importorskip("skfem")
+    return delmesh.Grid.from_skfem(skfem.MeshTri(np.array(points, float).T, np.array(cells).T, sort_t=False))
+
+
+# The same bad mesh made into a Grid three ways: the constructor, from a meshio.Mesh, from
+# a scikit-fem MeshTri. Before, meshio_io said "<mesh>: not a planar mesh in the xy plane:
+# z ranges over [0, 0]" for a NaN x and "<mesh>: triangle cells refer to points outside
+# 0..3" for an index out of range, and "<mesh>: cell data 'region' must be integers".
+GRID_MAKERS = {
+    "Grid": lambda points, cells, **kw: delmesh.Grid(points=points, cells=cells, **kw),
+    "Grid.from_meshio": lambda points, cells, **kw: delmesh.Grid.from_meshio(
+        _meshio_mesh(points, cells, **({"region": kw["cell_regions"]} if "cell_regions" in kw else {}))),
+    "Grid.from_skfem": _skfem_grid,
+}
+BAD_MESHES = {
+    "nan coordinate": (dict(points=NAN_VERTEX, cells=TRIANGLES),
+                       "Grid.points: point 2 has a non-finite coordinate [nan, 1.0]", tuple(GRID_MAKERS)),
+    "cell index out of range": (dict(points=SQUARE, cells=np.array([[0, 1, 2], [0, 2, 9]])),
+                                "Grid.cells: cell 1 (0, 2, 9) refers to vertex 9, out of range 0..3",
+                                ("Grid", "Grid.from_meshio")),
+    "fractional region": (dict(points=SQUARE, cells=TRIANGLES, cell_regions=np.array([1.0, 2.5])),
+                          "Grid.cell_regions: cell 1 has a non-integer value 2.5", ("Grid", "Grid.from_meshio")),
+}
+
+
+@pytest.mark.parametrize("name, entry", [pytest.param(name, entry, id=f"{name} | {entry}")
+                                         for name, (_, _, entries) in BAD_MESHES.items() for entry in entries])
+def test_the_same_bad_mesh_gives_the_same_error_on_every_path_to_a_grid(name, entry):
+    args, message, _ = BAD_MESHES[name]
+    with pytest.raises(InvalidInputError) as caught:
+        GRID_MAKERS[entry](**args)
+    assert str(caught.value) == message
+
+
+def _unit_grid() -> delmesh.Grid:
+    return delmesh.Grid.tensor([0.0, 0.5, 1.0], [0.0, 0.5, 1.0])
+
+
+# Bad arguments of the functions that take a Grid, each through the input layer's rules
+# (inputs.real / positive / count / indices / grid). Before: "delta: nan is not a finite
+# number", "improve: size must be positive and finite, got nan", "improve: fixed: vertex
+# number out of range 0..8", "improve: fixed must be vertex numbers (integers) or a boolean
+# mask", "t_end: nan is not finite", "expected a delmesh.Grid, got ndarray" (fvm).
+BAD_ARGUMENTS = {
+    "fvm.solve, nan delta": (lambda: delmesh.fvm.solve(_unit_grid(), delta=np.nan, bc={1: delmesh.fvm.Dirichlet(0)}, default_bc=delmesh.fvm.Neumann(0.0)),
+                             "delta must be finite, got nan"),
+    "fvm.solve, negative delta": (lambda: delmesh.fvm.solve(_unit_grid(), delta=-1.0,
+                                                            bc={1: delmesh.fvm.Dirichlet(0)}, default_bc=delmesh.fvm.Neumann(0.0)),
+                                  "delta must be positive, got -1.0"),
+    "fvm.solve, nan source": (lambda: delmesh.fvm.solve(_unit_grid(), f=np.nan, bc={1: delmesh.fvm.Dirichlet(0)}, default_bc=delmesh.fvm.Neumann(0.0)),
+                              "f must be finite, got nan"),
+    "fvm.solve_transient, nan t_end": (lambda: delmesh.fvm.solve_transient(
+        _unit_grid(), u0=0.0, t_end=np.nan, dt=0.1, bc={1: delmesh.fvm.Dirichlet(0)}, default_bc=delmesh.fvm.Neumann(0.0)), "t_end must be finite, got nan"),
+    "fvm.solve, not a grid": (lambda: delmesh.fvm.solve(np.zeros((3, 2))), "fvm: expected a delmesh.Grid, got ndarray"),
+    "improve, nan size": (lambda: delmesh.improve(_unit_grid(), size=np.nan), "improve: size must be finite, got nan"),
+    "improve, negative size": (lambda: delmesh.improve(_unit_grid(), size=-2.0),
+                               "improve: size must be positive, got -2.0"),
+    "improve, fixed vertex out of range": (lambda: delmesh.improve(_unit_grid(), fixed=[0, 9]),
+                                           "improve: fixed: entry 1 refers to vertex 9, out of range 0..8"),
+    "improve, fractional fixed vertex": (lambda: delmesh.improve(_unit_grid(), fixed=[0.5]),
+                                         "improve: fixed: entry 0 has a non-integer value 0.5"),
+    "improve, negative iterations": (lambda: delmesh.improve(_unit_grid(), iterations=-1),
+                                     "improve: iterations must be >= 0, got -1"),
+    "improve, not a grid": (lambda: delmesh.improve(np.zeros((3, 2))), "improve: expected a delmesh.Grid, got ndarray"),
+    "restricted_voronoi, not a grid": (lambda: delmesh.restricted_voronoi(np.zeros((3, 2))),
+                                       "restricted_voronoi: expected a delmesh.Grid, got ndarray"),
+}
+
+
+@pytest.mark.parametrize("name", list(BAD_ARGUMENTS))
+def test_bad_arguments_of_the_grid_functions_are_checked_by_the_input_layer(name):
+    call, message = BAD_ARGUMENTS[name]
+    with pytest.raises(InvalidInputError) as caught:
+        call()
+    assert str(caught.value) == message
