@@ -57,6 +57,19 @@ class Grid:
     the Grid's cells followed by the midpoints of the edges opposite corners 0, 1, 2,
     ``point_markers`` (n + e,) and ``point_attributes`` (n + e, na). Every other field
     describes the three-node mesh of the corners, with or without ``o2``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> grid = Grid(points=[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], cells=[[0, 1, 2]])
+    >>> grid
+    Grid(3 points, 1 cells, 0 bfaces, regions [1])
+    >>> grid.neighbors.tolist()
+    [[-1, -1, -1]]
+    >>> Grid(points=[[0.0, 0.0], [1.0, 0.0], [np.nan, 1.0]], cells=[[0, 1, 2]])
+    Traceback (most recent call last):
+    ...
+    delmesh.errors.InvalidInputError: Grid.points: point 2 has a non-finite coordinate [nan, 1.0]
     """
 
     points: np.ndarray
@@ -187,6 +200,18 @@ class Grid:
         (x[i+1], y[j+1]) into two counterclockwise cells. Boundary faces run
         counterclockwise with regions 1 = south, 2 = east, 3 = north, 4 = west (as numcxx
         SimpleGrid(x, y)); point markers carry the region of a boundary face they touch.
+
+        Examples
+        --------
+        >>> grid = Grid.tensor([0.0, 0.5, 1.0], [0.0, 0.5, 1.0])
+        >>> grid
+        Grid(9 points, 8 cells, 8 bfaces, regions [1])
+        >>> grid.cells[:2].tolist()
+        [[0, 1, 4], [0, 4, 3]]
+        >>> float(grid.cell_areas.sum())
+        1.0
+        >>> sorted(set(grid.bface_regions.tolist()))
+        [1, 2, 3, 4]
         """
         x = np.asarray(x, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)

@@ -281,6 +281,16 @@ def improve(grid: Grid, method: str = "odt", iterations: int = 20, *, size=None,
     shortened or skipped, and a sweep after which the check still fails is redone with
     the vertices at fault frozen). A sweep that makes both the mean radius ratio and
     the edge length spread worse is undone, and improvement stops.
+
+    Examples
+    --------
+    >>> import delmesh
+    >>> grid = delmesh.Grid.tensor([0.0, 0.5, 1.0], [0.0, 0.5, 1.0])
+    >>> better = delmesh.improve(grid, iterations=2)
+    >>> better
+    Grid(9 points, 8 cells, 8 bfaces, regions [1])
+    >>> bool((better.points[better.point_markers != 0] == grid.points[grid.point_markers != 0]).all())
+    True
     """
     grid = _check_grid(grid)
     method = _check_method(method)

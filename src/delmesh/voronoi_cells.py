@@ -240,6 +240,18 @@ def restricted_voronoi(grid: Grid) -> RestrictedVoronoi:
     ------
     InvalidInputError
         Not a Grid, no cells, or cells that are clockwise or have zero area.
+
+    Examples
+    --------
+    >>> import delmesh
+    >>> grid = delmesh.Grid.tensor([0.0, 0.5, 1.0], [0.0, 0.5, 1.0])
+    >>> cells = delmesh.restricted_voronoi(grid)
+    >>> cells.areas.tolist()
+    [0.0625, 0.125, 0.0625, 0.125, 0.25, 0.125, 0.0625, 0.125, 0.0625]
+    >>> cells.polygon(4).shape      # the middle point's cell: 8 corners
+    (8, 2)
+    >>> len(cells.improper)
+    0
     """
     inputs.grid(grid, "restricted_voronoi")
     cached = _CACHE.get(grid)

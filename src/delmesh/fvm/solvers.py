@@ -168,6 +168,15 @@ def solve(grid: Grid, *, delta=1.0, f=0.0, bc: Mapping[int, BoundaryCondition] |
     "bicgstab" (``preconditioner``: "auto" = IC(0) for cg, ILU for bicgstab; "jacobi";
     "none"; relative tolerance ``rtol``); see :class:`LinearSolver`.
     Points used by no cell get NaN.
+
+    Examples
+    --------
+    >>> import delmesh
+    >>> from delmesh import fvm
+    >>> grid = delmesh.Grid.tensor([0.0, 0.5, 1.0], [0.0, 0.5, 1.0])
+    >>> u = fvm.solve(grid, f=1.0, bc={4: fvm.Dirichlet(0.0)}, default_bc=fvm.Neumann(0.0))
+    >>> u.shape, round(float(u.max()), 6)
+    ((9,), 0.5)
     """
     disc = Discretization(grid, delta, f, bc if bc is not None else {}, default_bc)
     _check_singular(disc)
