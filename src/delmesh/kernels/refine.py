@@ -909,6 +909,8 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
     status = DONE
     # (see CANDIDATE_LENS; -D and -s keep theirs)
     candidate_lens = min(lens, CANDIDATE_LENS) if lens > 0.0 else lens
+    # the domain's size, for _across_rounding: the longest edge refinement started from
+    extent = 1.0 / math.sqrt(scales[SCALE_INV_REF2])
     while n_enc > 0 or meta[Q_COUNT] > 0 or counters[C_PENDING] >= 0:
         if (3 * (n_tri + 2) > tri_vertex.shape[0] or n_tri + 2 > state.shape[0]
                 or 0 < region.shape[0] < n_tri + 2 or 0 < max_area_of.shape[0] < n_tri + 2
@@ -1039,9 +1041,9 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                 # a live side's apex on a constrained edge within rounding of this one's line
                 # (see _across_rounding)
                 near_e = live_e and _across_rounding(points, tri_vertex, twin, edge_mark, vertex_edge,
-                                                     vertex_segment, n_input, e)
+                                                     vertex_segment, n_input, e, extent)
                 near_f = live_f and _across_rounding(points, tri_vertex, twin, edge_mark, vertex_edge,
-                                                     vertex_segment, n_input, f)
+                                                     vertex_segment, n_input, f, extent)
                 if retry_bad < 0:
                     # re-check: still encroached (and by an apex that is not across rounding)?
                     enc_e = live_e and _encroached_half(points, tri_vertex, twin, e, lens)
@@ -1159,11 +1161,20 @@ def _below_resolution(points, a, b, c):
     return shortest < limit * limit
 
 
+# Two constrained edges closer than this many units in the last place of their
+# coordinates are within rounding of each other (_across_rounding): a point constructed
+# on one lies a unit or two off its line, so which side of the other it falls on is
+# rounding's choice.
+ROUNDING = 2.0 ** -48
+
+
 @helper
-def _across_rounding(points, tri_vertex, twin, edge_mark, vertex_edge, vertex_segment, n_input, e):
+def _across_rounding(points, tri_vertex, twin, edge_mark, vertex_edge, vertex_segment, n_input, e, extent):
     """True if the apex w of half-edge e's triangle lies on a constrained edge (a Steiner
-    point on a segment, or a vertex with a constrained edge) and within RESOLUTION times
-    the coordinates' magnitude of the line of e's edge, itself constrained.
+    point on a segment, or a vertex with a constrained edge) and nearer the line of e's
+    edge, itself constrained, than the larger of RESOLUTION times ``extent`` (the
+    domain's size: the longest edge of the mesh refinement started from) and ROUNDING
+    times the coordinates' magnitude.
 
     Two segments that close together are a feature below double precision: which side
     of the other each vertex lies on, and whether it encroaches, is a matter of rounding,
@@ -1174,7 +1185,16 @@ def _across_rounding(points, tri_vertex, twin, edge_mark, vertex_edge, vertex_se
     ones 1e-13 apart along a hull edge, were split until the safety budget ran out. Such
     a subsegment is left, as a triangle below RESOLUTION is. (A free vertex that close,
     an input point next to a hull edge, still has the edge split towards it: each split
-    puts a vertex next to that point only, and the splits end at RESOLUTION.)"""
+    puts a vertex next to that point only, and the splits end at RESOLUTION.)
+
+    The two terms are the two ways two segments are that close: relative to the domain
+    (1e-13 apart in a unit box: resolving them takes a vertex every 1e-13 along them),
+    and within rounding of the coordinates (a few units in the last place, wherever the
+    domain lies). Not RESOLUTION times the coordinates' magnitude: shifted to 1e9, that
+    is 9e-4, a thousandth of a unit box, and an input vertex 2.4e-4 from a hull edge at
+    the end of a contour segment meeting it at 4.8 degrees was taken as across rounding:
+    the hull subsegment it encroached was left unsplit, and the -D mesh was not
+    conforming Delaunay although splitting it resolves it."""
     w = tri_vertex[prev_edge(e)]
     if w < 0:
         return False
@@ -1185,7 +1205,7 @@ def _across_rounding(points, tri_vertex, twin, edge_mark, vertex_edge, vertex_se
     cross = ex * (points[w, 1] - points[u, 1]) - ey * (points[w, 0] - points[u, 0])
     magnitude = max(abs(points[u, 0]), abs(points[u, 1]), abs(points[v, 0]), abs(points[v, 1]),
                     abs(points[w, 0]), abs(points[w, 1]))
-    limit = RESOLUTION * magnitude
+    limit = max(RESOLUTION * extent, ROUNDING * magnitude)
     if cross * cross >= limit * limit * (ex * ex + ey * ey):
         return False
     if w >= n_input:

@@ -1,0 +1,56 @@
+"""Refinement regressions from the long stress run (issue 15, trust).
+
+Each test names the command that reruns its case with all details
+(``python bench/stress.py --family F --seed S --switches X --transform T``) and checks
+the result with the stress checker's exact predicates (tests/stress_check.py).
+"""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import delmesh
+from delmesh.checks import structural_problem
+from stress_cases import call_isolated, make_case, run_and_check
+from stress_check import Expectations, check_mesh
+
+TIMEOUT = 30.0
+
+
+def _wedge_at_the_boundary(shift: float, degrees: float = 5.0, reach: float = 3e-3):
+    """The unit square with a segment from the middle of its bottom edge at ``degrees``
+    to it, ``reach`` long: its far end lies reach * sin(degrees) (2.6e-4) from the bottom
+    edge, inside that edge's diametral circle. Shifted by ``shift``."""
+    a = np.radians(degrees)
+    V = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0], [0.5 + reach * np.cos(a), reach * np.sin(a)]]) + shift
+    S = np.array([[0, 4], [4, 1], [1, 2], [2, 3], [3, 0], [4, 5]])
+    return V, S
+
+
+@pytest.mark.parametrize("shift", [0.0, 1e6, 1e9])
+def test_a_segment_end_near_a_boundary_edge_is_resolved_at_every_shift(shift):
+    """-D: every subsegment Gabriel. The segment's far end, 2.6e-4 from the bottom edge
+    (2000 units in the last place at 1e9), was taken as within rounding of it once the
+    input was shifted to 1e9 (the tolerance was relative to the coordinates' magnitude,
+    9e-4 there), and the bottom edge's subsegment it encroaches was left unsplit: a mesh
+    that is not conforming Delaunay, though splitting resolves it as it does unshifted."""
+    V, S = _wedge_at_the_boundary(shift)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        grid = delmesh.triangulate({"vertices": V, "segments": S}, "pq30D")
+    assert structural_problem(grid) is None
+    verdict = check_mesh(grid.points, grid.cells, Expectations(vertices=V, segments=S, hull_boundary=False,
+                                                               conforming=True))
+    assert verdict.valid, verdict.errors
+    assert not verdict.property_errors, (shift, verdict.property_errors)
+
+
+def test_contour_1501_pcq30D_shifted_to_1e9_is_conforming_delaunay():
+    """The stress case of the test above: an input vertex 2.4e-4 from a hull edge, at the
+    end of a contour segment that meets the hull edge at 4.8 degrees."""
+    case = make_case("contour", 1501, "pcq30D", "shift1e9")
+    status, outcome = call_isolated(run_and_check, (case,), TIMEOUT)
+    assert status == "ok", f"delmesh did not finish: {status}; rerun: {case.rerun()}"
+    assert outcome.kind == "valid", f"{outcome.kind}: {outcome.message}; rerun: {case.rerun()}"
