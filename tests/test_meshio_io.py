@@ -384,6 +384,10 @@ def test_read_errors(tmp_path):
                        cell_data={"region": [np.array([1.5])]})
     with pytest.raises(InvalidInputError, match="^Grid.cell_regions: cell 0 has a non-integer value 1.5$"):
         Grid.from_meshio(frac)
+    meshio.write(tmp_path / "frac.vtu", frac)
+    with pytest.raises(InvalidInputError) as caught:  # the Grid's rule, and the file that broke it
+        Grid.read(tmp_path / "frac.vtu")
+    assert str(caught.value) == f"{tmp_path / 'frac.vtu'}: Grid.cell_regions: cell 0 has a non-integer value 1.5"
 
 
 def test_write_errors(tmp_path):

@@ -15,6 +15,7 @@ module. They import meshio and scikit-fem only when called.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any, Mapping
@@ -293,8 +294,13 @@ class Grid:
             ``{name: (n,) or (n, c) array}`` of point data and ``{name: (m,) or (m, c)
             array}`` of cell data. See :func:`delmesh.io.meshio_io.read_fields`.
         """
-        fields, point_data, cell_data = meshio_io.read_fields(path, file_format)
-        grid = cls(**fields)
+        try:
+            fields, point_data, cell_data = meshio_io.read_fields(path, file_format)
+            grid = cls(**fields)
+        except InvalidInputError as exc:  # a Grid's rule broken: say which file broke it
+            if str(exc).startswith(f"{os.fspath(path)}: "):
+                raise
+            raise InvalidInputError(f"{os.fspath(path)}: {exc}") from exc
         return (grid, point_data, cell_data) if with_data else grid
 
     def to_meshio(self, point_data: Mapping[str, Any] | None = None, cell_data: Mapping[str, Any] | None = None,
