@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import triangle as pypi_triangle
 
-from delmesh import cli
+from delmesh import cli, commands
 from delmesh.cli import main
 from delmesh.io import triangle_files as tf
 from naive import (check_delaunay_triangulation, circumcenter, close, edge_opposites, edge_set, exact_points,
@@ -830,9 +830,9 @@ def test_the_first_compilation_of_a_delmesh_kernel_is_announced_once(caplog):
 
 
 def test_the_cli_prints_the_compile_notice_on_stderr(capsys):
-    with cli._log_on_stderr(True):
+    with commands._log_on_stderr(True):
         logging.getLogger("delmesh").info("compiling")
-    with cli._log_on_stderr(False):
+    with commands._log_on_stderr(False):
         logging.getLogger("delmesh").info("not shown")
     assert capsys.readouterr().err == "delmesh: compiling\n"
 
@@ -840,7 +840,7 @@ def test_the_cli_prints_the_compile_notice_on_stderr(capsys):
 def test_compile_command_runs_every_group(capsys):
     assert cli.main(["--compile"]) == cli.EXIT_OK
     err = capsys.readouterr().err
-    n = len(cli._compile_jobs())
+    n = len(commands._compile_jobs())
     assert all(f"[{i}/{n}]" in err for i in range(1, n + 1)) and "kernels ready" in err
     assert cli.main(["--compile", "extra"]) == cli.EXIT_USAGE
 

@@ -7,6 +7,10 @@ scikit-fem, shapely, and numba inside the engine, which imports it only when a k
 runs compiled): they stay inside functions so that ``import delmesh`` and small jobs
 never pay for them, and this test does not look at them. ``delmesh/__init__.py`` loads
 its public names on first use (PEP 562, ``importlib``), which is no import statement.
+One delmesh import inside a function is allowed, and listed in ``ALLOWED``: cli.py
+loads commands.py (and with it numpy and the mesher) only once the arguments are
+parsed, so that ``delmesh -h`` and usage errors are answered at once;
+test_cli_help_does_not_load_the_mesher checks that this holds.
 """
 from __future__ import annotations
 
@@ -68,9 +72,29 @@ def test_the_scan_sees_function_level_imports(tmp_path):
     assert [line.split(": ")[1] for line in found] == ["delmesh.grid", "delmesh.io.meshio_io", "delmesh.io"]
 
 
+# file -> the delmesh modules it may import inside a function (see the module docstring)
+ALLOWED = {"cli.py": {"delmesh.commands"}}
+
+
 @pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_no_delmesh_module_is_imported_inside_a_function(path):
-    assert function_level_imports(path) == []
+    allowed = ALLOWED.get(str(path.relative_to(PACKAGE)), set())
+    assert [found for found in function_level_imports(path) if found.split(": ")[1] not in allowed] == []
+    for name in allowed:  # an allowance that is no longer used goes
+        assert any(found.endswith(f": {name}") for found in function_level_imports(path)), name
+
+
+def test_cli_help_does_not_load_the_mesher():
+    """``delmesh -h`` and a usage error import neither numpy nor the mesher."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom delmesh.cli import main\nassert main(['-h']) == 0\nassert main(['-pq', 'a', 'b']) == 2\n"
+            "loaded = sorted(m for m in sys.modules if m == 'numpy' or m.startswith('delmesh.'))\n"
+            "print(' '.join(loaded))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split("\n")[-2].split() == ["delmesh.cli", "delmesh.errors", "delmesh.options"]
 
 
 def test_every_module_imports_on_its_own():

@@ -17,7 +17,7 @@ import pytest
 import triangle
 
 import delmesh
-from delmesh import Grid, InvalidInputError, checks, fvm
+from delmesh import Grid, InvalidInputError, checks, commands, fvm
 from delmesh.improve import ImproveReport, improve
 from test_fvm import Manufactured  # (the same manufactured problem as the fvm tests)
 from delmesh.kernels.predicates import incircle, orient2d
@@ -582,7 +582,7 @@ def test_cli_improve_writes_the_next_iteration(tmp_path, capsys):
     b, a = measures(before.points, before.cells), measures(after.points, after.cells)
     assert a[0] >= b[0] - 1e-10 and a[1] > b[1] and a[2] < b[2]
     # the same as the function on the grid of the files
-    same = improve(cli._show_grid(str(tmp_path / "face.1"))[0], "cvt", slide=True)
+    same = improve(commands._show_grid(str(tmp_path / "face.1"))[0], "cvt", slide=True)
     assert np.allclose(same.points, new_node.points, rtol=0, atol=1e-9)
 
 

@@ -377,7 +377,7 @@ def test_show_svg_with_options(a_mesh, tmp_path):
 
 
 def test_show_regions(tmp_path):
-    from delmesh.cli import _show_grid
+    from delmesh.commands import _show_grid
 
     (tmp_path / "two.poly").write_text(TWO_REGIONS_POLY)
     assert main(["-pAQ", str(tmp_path / "two.poly")]) == 0
