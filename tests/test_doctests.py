@@ -88,22 +88,27 @@ def _scratch_dir():
     return _SCRATCH[0]
 
 
+def _public(name: str):
+    """The object delmesh.<name> stands for, from the module that defines it: the
+    package attribute itself can be shadowed by a submodule of the same name
+    (``delmesh.improve`` once something imported the module delmesh.improve)."""
+    module = delmesh._LAZY.get(name)
+    if module is None or name in delmesh._SUBMODULES:
+        return getattr(delmesh, name)
+    return getattr(importlib.import_module(module, "delmesh"), name)
+
+
 def _public_functions() -> list[str]:
-    names = []
-    for name in delmesh.__all__:
-        value = getattr(delmesh, name)
-        if inspect.isfunction(value):
-            names.append(name)
-    return names
+    return [name for name in delmesh.__all__ if inspect.isfunction(_public(name))]
 
 
 @pytest.mark.parametrize("name", _public_functions())
 def test_public_function_has_an_example(name):
-    value = getattr(delmesh, name)
+    value = _public(name)
     tests = doctest.DocTestFinder(recurse=False).find(value, name)
     assert any(t.examples for t in tests), f"delmesh.{name} has no example (>>>) in its docstring"
 
 
 def test_the_public_functions_are_found():
     # the list above is not empty by mistake (a lazy import that stopped resolving)
-    assert {"triangulate", "delaunay", "convex_hull", "voronoi"} <= set(_public_functions())
+    assert {"triangulate", "delaunay", "convex_hull", "voronoi", "improve", "restricted_voronoi"} <= set(_public_functions())
