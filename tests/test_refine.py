@@ -1294,6 +1294,22 @@ def test_user_test_beyond_double_precision_ends_with_a_warning():
     assert min(twice_areas) / 2 < (1e4 * np.spacing(0.3)) ** 2
 
 
+@pytest.mark.parametrize("limit", [0, 5, 40])
+def test_user_test_rounds_share_the_steiner_limit(limit):
+    """-S bounds the Steiner points of the whole -u run, not of each round, and the
+    warning names -S as the reason triangles are still flagged."""
+    def unsuitable(p0, p1, p2, area):
+        return area > 1e-4
+
+    with pytest.warns(RefinementWarning, match=rf"-u: \d+ triangles are still flagged after \d+ rounds of "
+                                               rf"refinement: the Steiner point limit -S{limit} was reached"):
+        grid = delmesh.triangulate(UNIT_SQUARE, f"pq30S{limit}", unsuitable=unsuitable)
+    assert grid.n_points == 4 + limit
+    P = [tuple(map(Fraction, p)) for p in grid.points.tolist()]
+    twice_areas = [orient(P[a], P[b], P[c]) for a, b, c in grid.cells.tolist()]
+    assert min(twice_areas) > 0 and sum(twice_areas) == 2
+
+
 @pytest.mark.parametrize("switches", ["p", "pq30"])
 def test_size_function_bounds_the_area(switches):
     """size=h(x, y): every triangle is at most the equilateral area of side h at its

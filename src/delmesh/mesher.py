@@ -166,7 +166,8 @@ def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: b
     if options.pslg or refinement is not None or unsuitable is not None:
         arrays = _run_pslg(data, options, report, refinement, triangle_layout, progress)
         if unsuitable is not None:
-            arrays = _refine_until_suitable(arrays, options, report, unsuitable, size, progress)
+            arrays = _refine_until_suitable(arrays, options, report, unsuitable, size, progress,
+                                            steiner_used=max(len(arrays.points) - len(data.points), 0))
     else:
         arrays = _run_points(data, options, report)  # (int64: triangle_layout is the pipeline's)
     if report is not None:
@@ -330,10 +331,12 @@ MAX_USER_ROUNDS = 2200
 
 
 def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report | None, unsuitable,
-                           size, progress) -> MeshArrays:
+                           size, progress, steiner_used: int) -> MeshArrays:
     """-u: refine the triangles the user's test flags, round by round (-r with halved
     per-triangle areas), until none is flagged, or until a round adds no vertex (the
-    flagged triangles are at the limit of double precision: a warning says how many)."""
+    flagged triangles are at the limit of double precision), or until -S's Steiner
+    points are spent (``steiner_used`` of them before the first round); a warning says
+    which and how many triangles are still flagged."""
     for rounds in range(MAX_USER_ROUNDS):
         p = mesh.points[mesh.cells]
         area = np.abs(signed_areas(mesh.points, mesh.cells))
@@ -348,16 +351,25 @@ def _refine_until_suitable(mesh: MeshArrays, options: Options, report: Report | 
             report.counts["triangles flagged by -u, round %d" % (rounds + 1)] = int(flags.sum())
         if not flags.any():
             return mesh
+        steiner_left = None if options.max_steiner is None else options.max_steiner - steiner_used
+        if steiner_left is not None and steiner_left <= 0:
+            warnings.warn(f"-u: {int(flags.sum())} triangles are still flagged after {rounds} rounds of refinement: "
+                          f"the Steiner point limit -S{options.max_steiner} was reached", RefinementWarning,
+                          stacklevel=3)
+            return mesh
         areas = np.where(flags, area / 2.0, -1.0)
         source = {"vertices": mesh.points, "vertex_markers": mesh.point_markers,
                   "vertex_attributes": mesh.point_attributes, "triangles": mesh.cells,
                   "triangle_max_area": areas, "segments": mesh.bfaces, "segment_markers": mesh.bface_regions}
         if mesh.cell_attributes is not None:
             source["triangle_attributes"] = mesh.cell_attributes[:, :1]
-        sub = options.replace(refine=True, pslg=True, area_constraints_from_input=True)
+        sub = options.replace(refine=True, pslg=True, area_constraints_from_input=True, max_steiner=steiner_left)
         data = inputs.read_mesh(source)
         before = len(mesh.points)
-        mesh = _run_pslg(data, sub, report, _refinement(sub, size, data.points), progress=progress)
+        with warnings.catch_warnings():  # (the round's own -S warning would name the round's share)
+            warnings.filterwarnings("ignore", message="the Steiner point limit", category=RefinementWarning)
+            mesh = _run_pslg(data, sub, report, _refinement(sub, size, data.points), progress=progress)
+        steiner_used += len(mesh.points) - before
         if len(mesh.points) == before:
             warnings.warn(f"-u: {int(flags.sum())} triangles are still flagged after {rounds + 1} rounds of "
                           "refinement; they cannot be split further in double precision", RefinementWarning,
