@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from fractions import Fraction
+from types import SimpleNamespace
 from typing import Any, Callable
 
 import numpy as np
@@ -20,6 +22,7 @@ import delmesh
 from delmesh import DegenerateInputError, DuplicatePointsWarning, EmptyDomainError, Geometry, InvalidInputError
 from delmesh import cli
 from delmesh.compat import triangle as compat
+from delmesh.io import meshio_io, skfem_io
 from delmesh.io import triangle_files as tf
 
 SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
@@ -400,3 +403,35 @@ def test_bad_arguments_of_the_grid_functions_are_checked_by_the_input_layer(name
     with pytest.raises(InvalidInputError) as caught:
         call()
     assert str(caught.value) == message
+
+
+def _grid_look_alike():
+    """An object with every field of a Grid that is not one (its arrays never checked)."""
+    grid = _unit_grid()
+    return SimpleNamespace(**{name: getattr(grid, name) for name in (
+        "points", "cells", "bfaces", "cell_regions", "bface_regions", "point_markers", "point_attributes",
+        "cell_attributes")})
+
+
+@pytest.mark.parametrize("name, call", [
+    ("restricted_voronoi", lambda g: delmesh.restricted_voronoi(g)),
+    ("improve", lambda g: delmesh.improve(g)),
+    ("fvm", lambda g: delmesh.fvm.solve(g, delta=1.0, f=1.0)),
+    ("to_skfem", lambda g: skfem_io.to_skfem(g)),
+    ("write", lambda g: meshio_io.write(g, "never-written.vtu")),
+])
+def test_an_object_with_a_grids_fields_is_not_taken_for_a_grid(name, call):
+    """Only a Grid is taken where a Grid is expected: a look-alike got TypeError or
+    AttributeError from deep inside (restricted_voronoi, fvm, improve, to_skfem)."""
+    with pytest.raises(InvalidInputError) as caught:
+        call(_grid_look_alike())
+    assert str(caught.value) == f"{name}: expected a delmesh.Grid, got SimpleNamespace"
+
+
+def test_improve_takes_any_real_size():
+    """A constant size is any real number (a Fraction as well as a float), as the other
+    number rules take them."""
+    assert delmesh.improve(_unit_grid(), size=Fraction(1, 2)).n_points == 9
+    with pytest.raises(InvalidInputError, match="improve: size must be positive, got -0.5"):
+        delmesh.improve(_unit_grid(), size=Fraction(-1, 2))
+

@@ -420,6 +420,9 @@ class Grid:
         )
 
 
+inputs.register_grid_class(Grid)
+
+
 def _checked_second_order(value, points: np.ndarray, cells: np.ndarray):
     """A caller's ``Grid.second_order`` as a SecondOrderMesh of read-only copies, checked
     against the Grid's corner points and cells."""

@@ -9,6 +9,7 @@ in ``kernels/improve.py``.
 from __future__ import annotations
 
 import math
+import numbers
 import sys
 import types
 from collections.abc import Callable
@@ -112,7 +113,7 @@ def _size_function(size) -> Callable[[np.ndarray], np.ndarray] | None:
     if size is None:
         return None
     if not callable(size):
-        if isinstance(size, (int, float, np.integer, np.floating)):
+        if isinstance(size, numbers.Real) and not isinstance(size, (bool, np.bool_)):
             inputs.positive(size, "improve: size")
             return None  # a constant size is the uniform target
         raise InvalidInputError(f"improve: size must be None, a positive number or a callable h(x, y), "

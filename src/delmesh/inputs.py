@@ -434,18 +434,22 @@ def count(value: Any, what: str) -> int:
     return result
 
 
-# The fields of a delmesh.Grid, as the modules below grid.py know a Grid: they take it
-# as any object with these attributes (grid.py imports them; they cannot name it).
-GRID_FIELDS = ("points", "cells", "bfaces", "cell_regions", "bface_regions", "point_markers",
-               "point_attributes", "cell_attributes")
+
+# The Grid class, registered by grid.py when it is imported (grid.py imports this module
+# and the io modules, so they cannot import it; without grid.py no Grid exists).
+_GRID_CLASSES: list[type] = []
+
+
+def register_grid_class(cls: type) -> None:
+    """Make ``grid`` accept instances of ``cls`` (grid.py registers Grid)."""
+    _GRID_CLASSES.append(cls)
 
 
 def grid(value: Any, what: str) -> Any:
-    """``value`` if it is a Grid (has every field of :class:`~delmesh.Grid`; a Grid's
-    arrays were checked when it was made), else InvalidInputError."""
-    for name in GRID_FIELDS:
-        if not hasattr(value, name):
-            raise InvalidInputError(f"{what}: expected a delmesh.Grid, got {type(value).__name__}")
+    """``value`` if it is a :class:`~delmesh.Grid` (whose arrays were checked when it was
+    made), else InvalidInputError."""
+    if not isinstance(value, tuple(_GRID_CLASSES)):
+        raise InvalidInputError(f"{what}: expected a delmesh.Grid, got {type(value).__name__}")
     return value
 
 
