@@ -266,10 +266,11 @@ class Grid:
         Examples
         --------
         >>> import os, tempfile
+        >>> import meshio  # the io extra
         >>> grid = Grid.tensor([0.0, 1.0, 2.0], [0.0, 1.0])
         >>> path = os.path.join(tempfile.mkdtemp(), "mesh.vtu")
-        >>> grid.write(path)                      # doctest: +SKIP
-        >>> Grid.read(path)                       # doctest: +SKIP
+        >>> grid.write(path)
+        >>> Grid.read(path)
         Grid(6 points, 4 cells, 6 bfaces, regions [1])
         """
         meshio_io.write(self, path, file_format, point_data, cell_data, **kwargs)
@@ -300,7 +301,7 @@ class Grid:
         except InvalidInputError as exc:  # a Grid's rule broken: say which file broke it
             if str(exc).startswith(f"{os.fspath(path)}: "):
                 raise
-            raise InvalidInputError(f"{os.fspath(path)}: {exc}") from exc
+            raise type(exc)(f"{os.fspath(path)}: {exc}") from exc
         return (grid, point_data, cell_data) if with_data else grid
 
     def to_meshio(self, point_data: Mapping[str, Any] | None = None, cell_data: Mapping[str, Any] | None = None,
@@ -327,11 +328,12 @@ class Grid:
 
         Examples
         --------
+        >>> import meshio  # the io extra
         >>> grid = Grid.tensor([0.0, 1.0], [0.0, 1.0])
-        >>> mesh = grid.to_meshio(point_data={"u": [0.0, 1.0, 2.0, 3.0]})  # doctest: +SKIP
-        >>> [block.type for block in mesh.cells]                           # doctest: +SKIP
+        >>> mesh = grid.to_meshio(point_data={"u": [0.0, 1.0, 2.0, 3.0]})
+        >>> [block.type for block in mesh.cells]
         ['triangle', 'line']
-        >>> Grid.from_meshio(mesh).n_cells                                 # doctest: +SKIP
+        >>> Grid.from_meshio(mesh).n_cells
         2
         """
         return meshio_io.to_meshio(self, point_data, cell_data, gmsh=gmsh)
@@ -379,11 +381,12 @@ class Grid:
 
         Examples
         --------
+        >>> import skfem  # the fem extra
         >>> grid = Grid.tensor([0.0, 1.0, 2.0], [0.0, 1.0])
-        >>> mesh = grid.to_skfem({1: "inside"}, {1: "south"})   # doctest: +SKIP
-        >>> sorted(mesh.boundaries)                              # doctest: +SKIP
+        >>> mesh = grid.to_skfem({1: "inside"}, {1: "south"})
+        >>> sorted(mesh.boundaries)
         ['region2', 'region3', 'region4', 'south']
-        >>> Grid.from_skfem(mesh, {"inside": 1}, {"south": 1}).n_cells  # doctest: +SKIP
+        >>> Grid.from_skfem(mesh, {"inside": 1}, {"south": 1}).n_cells
         4
         """
         return skfem_io.to_skfem(self, subdomains, boundaries, sort_t=sort_t)

@@ -98,7 +98,7 @@ __all__ = ["write", "read_fields", "to_meshio", "grid_fields", "voronoi_cells_to
 
 _INSTALL_HINT = "pip install delmesh[io]  (or: pip install meshio)"
 
-#: Cell data keys that hold regions, in the order ``read`` looks for them.
+#: Cell data keys that hold regions, in the order ``grid_fields`` looks for them.
 REGION_KEYS = ("region", "gmsh:physical", "medit:ref")
 
 #: file_format names of Gmsh 4.1, written by this module.
