@@ -287,7 +287,13 @@ def write(grid: "Grid", path: str | os.PathLike, file_format: str | None = None,
         # Python floats in object arrays print as numbers.
         mesh.point_data = {key: np.array(np.asarray(v, dtype=np.float64).tolist(), dtype=object)
                            for key, v in mesh.point_data.items()}
-    said = io.StringIO()  # meshio prints its warnings ("Discarding line cells"): made Python warnings
+    _meshio_write(meshio, path, mesh, file_format, kwargs, "write")
+
+
+def _meshio_write(meshio, path: str, mesh, file_format: str | None, kwargs: dict, caller: str) -> None:
+    """meshio.write, with its printed complaints and exits turned into InvalidInputError
+    and its printed warnings ("Discarding line cells") into Python warnings."""
+    said = io.StringIO()
     try:
         with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
             meshio.write(path, mesh, file_format=file_format, **kwargs)
@@ -296,13 +302,13 @@ def write(grid: "Grid", path: str | os.PathLike, file_format: str | None = None,
             raise ImportError(f"writing XDMF with meshio needs h5py, which is not installed: pip install h5py ({exc})") from exc
         raise
     except meshio.ReadError as exc:  # what meshio raises for an extension it does not know
-        raise InvalidInputError(f"{path}: {exc} Name the format: write(..., file_format='vtu')") from None
+        raise InvalidInputError(f"{path}: {exc} Name the format: {caller}(..., file_format='vtu')") from None
     except (meshio.WriteError, SystemExit) as exc:
         details = " ".join(said.getvalue().split()) or str(exc)
         raise InvalidInputError(f"{path}: meshio cannot write this file ({details})") from None
     message = " ".join(said.getvalue().split())
     if message:
-        warnings.warn(f"meshio, writing {path}: {message}", stacklevel=2)
+        warnings.warn(f"meshio, writing {path}: {message}", stacklevel=3)
 
 
 # ---------------------------------------------------------------------------
@@ -730,15 +736,4 @@ def write_voronoi_cells(path: str | os.PathLike, grid: "Grid", file_format: str 
     meshio = _meshio()
     path = os.fspath(path)
     mesh = voronoi_cells_to_meshio(grid)
-    said = io.StringIO()
-    try:
-        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
-            meshio.write(path, mesh, file_format=file_format, **kwargs)
-    except meshio.ReadError as exc:  # what meshio raises for an extension it does not know
-        raise InvalidInputError(f"{path}: {exc} Name the format: write_voronoi_cells(..., file_format='vtu')") from None
-    except (meshio.WriteError, SystemExit) as exc:
-        details = " ".join(said.getvalue().split()) or str(exc)
-        raise InvalidInputError(f"{path}: meshio cannot write this file ({details})") from None
-    message = " ".join(said.getvalue().split())
-    if message:
-        warnings.warn(f"meshio, writing {path}: {message}", stacklevel=2)
+    _meshio_write(meshio, path, mesh, file_format, kwargs, "write_voronoi_cells")
