@@ -8,11 +8,13 @@ delmesh, with its own deadline: it can loop forever or crash the interpreter); p
 every failure with the command that reruns it as it happens, and at the end a summary
 table per family and per transform and the smallest failing case of each failure class.
 
-    python bench/stress.py [--cases N] [--minutes M] [--families lattice,star] [--first-seed S]
+    python bench/stress.py [--cases N] [--minutes M] [--families lattice,star] [--first-seed S] [--dump F]
     python bench/stress.py --family lattice --seed 123 --switches pq25 --transform shift1e6
 
 The second form reruns one case and prints everything about it (add --write PREFIX to
-save its input as PREFIX.poly). Run it against a fixed tree with
+save its input as PREFIX.poly; --dump FILE writes one line per case, its key, outcome,
+triangle count and warnings, for comparing two trees case by case). Run it against a
+fixed tree with
 ``PYTHONPATH=path/to/src``. Failure kinds: invalid (an invalid mesh), nan (non-finite
 coordinates), not-delaunay (a valid mesh without the promised Delaunay property),
 budget (the "safety budget" RuntimeError), exception (any other), hang (no result
@@ -39,6 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from stress_cases import (FAMILIES, TRANSFORMS, Case, CaseUnavailable, make_case, plan,  # noqa: E402
                           precision_limited, run_and_check, warm_up)
 
+CASCADE_WARNING = "could only continue a cascade"
 FAILURES = ("invalid", "nan", "not-delaunay", "budget", "exception", "hang", "crash")
 
 
@@ -64,8 +67,9 @@ class Result:
 
     @property
     def limited(self) -> bool:
-        """delmesh warned that features below double precision were left unrefined."""
-        return precision_limited(self.warnings)
+        """delmesh warned that features below double precision were left unrefined, or
+        that it left triangles where splitting them could only continue a cascade."""
+        return precision_limited(self.warnings) or any(CASCADE_WARNING in w for w in self.warnings)
 
     @property
     def unexplained_miss(self) -> bool:
@@ -259,6 +263,14 @@ def one(args) -> None:
     print(f"  PyPI triangle: {res.triangle} {res.triangle_count if res.triangle_count is not None else ''}")
 
 
+def write_dump(results: list[Result], path: str) -> None:
+    """One tab-separated line per case: family, seed, switches, transform, outcome,
+    triangle count, the warnings' first 80 characters (joined by ' | ')."""
+    lines = ["\t".join(map(str, r.key)) + f"\t{r.kind}\t{r.n_triangles}\t"
+             + " | ".join(w[:80] for w in r.warnings) for r in results]
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=1000, help="stop after this many cases")
@@ -273,6 +285,7 @@ def main() -> None:
     parser.add_argument("--switches")
     parser.add_argument("--transform", default="none", choices=list(TRANSFORMS))
     parser.add_argument("--write", help="with one case: write its input to WRITE.poly")
+    parser.add_argument("--dump", help="write each case's key, outcome, triangle count and warnings to DUMP")
     args = parser.parse_args()
     if args.family:
         one(args)
@@ -292,6 +305,8 @@ def main() -> None:
                 print(f"... {len(results)} cases", flush=True)
     except KeyboardInterrupt:
         print("interrupted", flush=True)
+    if args.dump:
+        write_dump(results, args.dump)
     print()
     print(summary(results))
 

@@ -54,3 +54,53 @@ def test_contour_1501_pcq30D_shifted_to_1e9_is_conforming_delaunay():
     status, outcome = call_isolated(run_and_check, (case,), TIMEOUT)
     assert status == "ok", f"delmesh did not finish: {status}; rerun: {case.rerun()}"
     assert outcome.kind == "valid", f"{outcome.kind}: {outcome.message}; rerun: {case.rerun()}"
+
+
+CASCADE = "could only continue a cascade"
+
+
+@pytest.mark.parametrize("switches, transform, seed", [
+    ("q33", "scale1e9", 953), ("q31", "scale1e9", 953), ("q32", "scale1e9", 953),
+    ("q34", "scale1e-9", 1511), ("q34", "scale1e9", 1367)])
+def test_a_refinement_cascade_stops_with_a_warning_that_says_where(switches, transform, seed):
+    """Points near a line (smallest input angle 14.9 degrees for seed 953). Above 30
+    degrees refinement entered a self-similar cascade on a hull edge, far from every input
+    vertex: a bad triangle whose shortest edge is a subsegment put its point on that
+    subsegment's bisector, the point encroached the subsegment, its halves left the same
+    right triangle at half the size, and the points multiplied by four per level, until
+    the safety budget ran out (-S1500000 did not finish either). Now the triangles whose
+    Steiner point lies far below the feature size there are left, and a warning says
+    where. (34 degrees is beyond the termination claim even for inputs without small
+    angles; there the stop lets the two cases finish too.)"""
+    case = make_case("collinear", seed, switches, transform)
+    status, outcome = call_isolated(run_and_check, (case,), TIMEOUT)
+    assert status == "ok", f"delmesh did not finish: {status}; rerun: {case.rerun()}"
+    assert outcome.kind == "valid", f"{outcome.kind}: {outcome.message}; rerun: {case.rerun()}"
+    stops = [w for w in outcome.warnings if CASCADE in w]
+    assert stops and "next to (" in stops[0], outcome.warnings
+
+
+def test_two_nearly_parallel_segments_1e_5_apart_are_meshed():
+    """Two disjoint segments 0.8 long, 1e-5 apart, in the unit square, -pq30: the mesh
+    needs about 7e5 triangles (PyPI triangle: 7.3e6 at 1e-6 apart), beyond the safety
+    budget sized by the number of vertices and the area bounds, which ran out. The budget
+    now widens to what the features ask for (the integral of 1 / feature size along the
+    segments), so it is a trap for bugs only."""
+    gap = 1e-5
+    V = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.1, 0.5], [0.9, 0.5], [0.1, 0.5 + gap], [0.9, 0.5 + gap]])
+    S = np.array([[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [6, 7]])
+    status, grid = call_isolated(_triangulate_quietly, ({"vertices": V, "segments": S}, "pq30"), TIMEOUT)
+    assert status == "ok", status
+    points, cells = grid
+    assert len(cells) > 5e5
+    verdict = check_mesh(points, cells, Expectations(vertices=V, segments=S, hull_boundary=False, min_angle=30.0))
+    assert verdict.valid, verdict.errors
+    assert not verdict.property_errors, verdict.property_errors[:3]
+    assert verdict.angle_misses == 0
+
+
+def _triangulate_quietly(data, switches):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        grid = delmesh.triangulate(data, switches)
+    return np.asarray(grid.points), np.asarray(grid.cells)

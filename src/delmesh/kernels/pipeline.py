@@ -51,7 +51,8 @@ INFO_STEINER = 10  # vertices added by refinement
 INFO_REFINE_STATUS = 11  # refine's status (DONE, STEINER_LIMIT, ...)
 INFO_PRECISION_LIMITED = 12  # Steiner points refused at the precision limit (at limit_xy)
 INFO_CHECKED_AFTER = 13  # STAGE_CHECK: the stage after which the check failed
-N_INFO = 14
+INFO_RELAXED = 14  # bad triangles left where splitting them could only continue a cascade (at limit_xy[2:])
+N_INFO = 15
 
 
 def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes, holes, regions,
@@ -77,9 +78,10 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
     finished mesh is always checked, integrity.check_output), STAGE_CHECK if one fails.
 
     Returns (info (N_INFO,) int64 (INFO_* fields; INFO_STAGE FINISHED, or the stage that
-    stopped), demand (float: triangles the area bounds ask for), limit_xy (2,) float64
-    (where refinement first met the precision limit, see INFO_PRECISION_LIMITED; else
-    NaN), then extract_mesh's
+    stopped), demand (float: triangles the area bounds ask for), limit_xy (4,) float64
+    (where refinement first met the precision limit, see INFO_PRECISION_LIMITED, and
+    where it first left a triangle that could only continue a cascade, INFO_RELAXED;
+    else NaN), then extract_mesh's
     results: triangles (m, 3), neighbors (m, 3), region attribute per triangle (m,)
     float64, bfaces (b, 2), bface markers (b,), points (N, 2), point
     markers (N,), point attributes (N, na)), all empty if a stage stopped.
@@ -93,13 +95,13 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
      attrs) = _constrained_and_carved(points, segments, segment_markers, point_attributes, holes, regions, keep_hull,
                                       ignore_holes, cell_triangles, cell_values, released_segments, validate, info)
     if info[INFO_STAGE] != FINISHED:
-        return (info, 0.0, np.full(2, np.nan)) + _nothing(na, index_prototype)
+        return (info, 0.0, np.full(4, np.nan)) + _nothing(na, index_prototype)
     demand = 0.0
-    limit_xy = np.full(2, np.nan)
+    limit_xy = np.full(4, np.nan)
     n_before = n_points  # the corners: input vertices and segment crossings
     if refine_wanted:
         (points_all, attrs, n_points, tv, tw, mk, n_tri, live, region_attr, region_area, n_steiner,
-         refine_status, n_limited, limited_at, demand) = refine_carved(
+         refine_status, n_limited, limited_at, n_relaxed, relaxed_at, demand) = refine_carved(
             points_all, attrs, n_points, tv, tw, mk, n_tri, state, region_attr, region_area,
             min_angle, max_area, use_local_area, max_steiner, no_steiner, conforming, size_field, size_box,
             progress)
@@ -109,6 +111,10 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
         if n_limited:
             limit_xy[0] = points_all[limited_at, 0]
             limit_xy[1] = points_all[limited_at, 1]
+        info[INFO_RELAXED] = n_relaxed
+        if n_relaxed:
+            limit_xy[2] = points_all[relaxed_at, 0]
+            limit_xy[3] = points_all[relaxed_at, 1]
         if refine_status != DONE and refine_status != STEINER_LIMIT:  # the limit: only a warning
             info[INFO_STAGE] = STAGE_REFINEMENT
             return (info, demand, limit_xy) + _nothing(na, index_prototype)

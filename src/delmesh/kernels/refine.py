@@ -24,9 +24,45 @@ The loop (Shewchuk's formulation of Ruppert's algorithm):
 3. Triangles whose smallest angle sits between two segments (a small input angle)
    are not refined for quality: nothing inside the wedge can fix them.
 
-Termination: with bound <= ~33 degrees, off-centres and shells, Ruppert's argument
-applies; a Steiner budget (``max_steiner``, or a generous default set by the caller)
-turns anything unexpected into a clean stop with a status, never a hang.
+4. A bad triangle (not too large for its area bound) whose Steiner point's insertion
+   radius r (its distance to the nearest vertex of the triangle) is below f / CASCADE,
+   f the feature size there (see feature_size; at most the size the area bounds ask
+   for), is left as it is, counted, and named in a warning: splitting it could only
+   continue a cascade.
+
+Termination. Ruppert's and Shewchuk's arguments (bound <= ~33 degrees in practice,
+input angles of 60 degrees or more, off-centres, shells) bound every insertion radius
+from below by lfs / C, so vertices stay that far apart and their number is at most a
+constant times the integral of 1 / lfs**2 over the domain. Where small input angles (or
+segments crossing at small angles) or bounds above that break the argument, refinement
+can enter a cascade: a pattern that comes back at half the size, its points multiplying
+at each level (seen: a bad triangle whose shortest edge is a hull subsegment puts its
+point on that subsegment's bisector, the point encroaches the subsegment, and its
+halves leave the same right triangle at half the size, far from every input vertex). A
+cascade drives r towards zero where the feature size is not small, which rule 4 does not
+let it do:
+
+* It stops every cascade. With rule 4, every Steiner point p of a triangle has
+  r(p) >= f(p) / K (K = CASCADE), f 1-Lipschitz. The disks of radius f(p) / (2K + 1)
+  around these points are disjoint: for p inserted before q, |pq| >= r(q) >= f(q) / K
+  and f(p) <= f(q) + |pq|, so f(p) / (2K + 1) + f(q) / (2K + 1) <= |pq|. In each disk
+  f >= f(p) 2K / (2K + 1), so each holds at least pi / (2K)**2 of the integral of 1 / f**2:
+  there are at most (4 K**2 / pi) times that integral of them, however the splits go.
+  Segment splits follow from points that encroach (Ruppert's argument bounds them by
+  those points' radii) or, at small input angles, from each other, which the shells and
+  the segment-cluster rules stop; f tends to zero only at the corners, where the
+  precision limits (RESOLUTION, ROUNDING) end what is left.
+* It never fires where the bound is reachable: there r >= lfs / C >= f / C, with C the
+  constant of the argument (f is at most Ruppert's lfs), so it fires only if
+  CASCADE < C. The arguments' constants are not sharp for the bounds used here, so the
+  margin is measured: CASCADE is 40 times the largest f / r of any Steiner point in the
+  tests and the stress campaign where refinement terminates without rule 4.
+
+A safety budget of Steiner points turns anything unexpected into a clean stop with a
+status, never a hang: first from the number of vertices and the area bounds, widened
+once, when that runs out, to what the features ask for (geometric_budget), up to the
+triangles the arrays can index (TOO_MANY_TRIANGLES, not a bug); ``max_steiner`` (-S)
+replaces it.
 """
 import math
 
@@ -541,11 +577,13 @@ def refine_carved(points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, c
     LIVE); region, max_area_of (n_tri,) float64; no seg_ends and corner angles (computed
     here from the constrained edges, see _number_subsegments); no budget (a generous
     safety limit on Steiner points is derived here from the area bounds: the triangles
-    they imply x8, plus 200 per vertex for grading towards small features). The arrays
+    they imply x8, plus 200 per vertex for grading towards small features; refine widens
+    it once to what the features ask for when it runs out). The arrays
     are resized up front for the mesh the area and angle bounds lead one to expect
     (growth by doubling copies everything). Returns refine's results and, last, the number of
     triangles the area bounds ask for; status TOO_MANY_TRIANGLES (nothing refined) if
-    that is more than the arrays can index.
+    that is more than the arrays can index, or if refinement reached that limit (then
+    the last result is the limit, 2 MEMORY_LIMIT: the mesh needs more).
     """
     n_all = points.shape[0]
     # Refinement works on subsegments: every constrained edge gets an id of its own, with
@@ -567,8 +605,8 @@ def refine_carved(points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, c
     if 1.5 * by_area > MAX_TRIANGLES:
         _restore_segment_ids(edge_mark, n_tri, source)
         return (points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, np.zeros(0, dtype=np.int8), region,
-                max_area_of, 0, TOO_MANY_TRIANGLES, 0, -1, 1.5 * by_area)
-    budget = int(min(8 * by_area + 200 * (n_all + 1000), MAX_TRIANGLES))
+                max_area_of, 0, TOO_MANY_TRIANGLES, 0, -1, 0, -1, 1.5 * by_area)
+    budget = int(min(8 * by_area + 200 * (n_all + 1000), MEMORY_LIMIT))
     # a mesh meeting the area bounds has about 1.5 x by_area triangles, half as many vertices
     expected = n_all + 0.8 * by_area
     if min_angle > 0.0:
@@ -590,6 +628,8 @@ def refine_carved(points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, c
                     max_area_of, seg_ends, corner_angle, min_angle, max_area, use_local_area, max_steiner,
                     no_steiner, conforming, budget, size_field, size_box, progress)
     _restore_segment_ids(result[5], result[6], source)
+    if result[11] == TOO_MANY_TRIANGLES:
+        return result + (max(1.5 * by_area, 2.0 * MEMORY_LIMIT),)
     return result + (1.5 * by_area,)
 
 
@@ -691,7 +731,8 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     (-Y: no splits of boundary segments / -YY: of any segment); conforming 0/1/2 (1, -D:
     split every encroached subsegment even without -q; 2, -s: split every subsegment that
     is not a Delaunay edge, which is all -s asks for without -q); budget: the safety limit on Steiner
-    points (the caller estimates it from the area bounds); size_field (ny, nx) float64
+    points (the caller estimates it from the area bounds; widened once here, see the
+    module docstring); size_field (ny, nx) float64
     mesh sizes h sampled on a regular grid with origin and steps size_box = [x0, y0, dx,
     dy] (shape (0, 0): none), interpolated at triangle centroids (area bound
     EQUILATERAL_AREA h**2); progress (2,) int64:
@@ -699,9 +740,12 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     INTERRUPTED when another thread sets progress[1] (the kernel releases the GIL).
 
     Returns (points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, state, region,
-    max_area_of, n_steiner, status, n_limited, limited_at): n_limited Steiner points were
-    not placed because the feature they were to resolve is below double precision (the
-    goals are unmet there), the first next to vertex limited_at (-1: none).
+    max_area_of, n_steiner, status, n_limited, limited_at, n_relaxed, relaxed_at):
+    n_limited Steiner points were not placed because the feature they were to resolve is
+    below double precision (the goals are unmet there), the first next to vertex
+    limited_at (-1: none); n_relaxed bad triangles were left because splitting them could
+    only continue a cascade (rule 4 of the module docstring), the first with vertex
+    relaxed_at (-1: none).
     """
     sin_bound = math.sin(math.radians(min_angle)) if min_angle > 0.0 else 0.0
     sin2 = sin_bound * sin_bound
@@ -758,6 +802,9 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     counters[C_ENC] = n_enc
     counters[C_PENDING] = -1
     counters[C_LIMITED_AT] = -1
+    counters[C_RELAXED_AT] = -1
+    # the input features, for the cascade stop (see CASCADE)
+    grid_box, grid_dims, grid_start, grid_items, grid_upper = feature_grid(points, n_input, seg_ends)
     # Regional attributes and area bounds are copied to every new triangle; when all are
     # at their defaults (0, -1: the fill of the arrays' headroom) the copies are skipped
     # (the loop gets empty arrays): they read the parent triangle's entries at random.
@@ -765,6 +812,7 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     keep_area = _any_other_than(max_area_of, n_tri, -1.0)
     if not keep_area:
         use_local_area = False
+    widened = False
     # The loop runs in a helper that never allocates (so it carries no reference counts:
     # as a loop in this function, the arrays that may be replaced when they grow cost 40
     # atomic increments and decrements per Steiner point). It returns NEED_ROOM before an
@@ -776,7 +824,19 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
             points, attrs, n_input, tri_vertex, twin, edge_mark, state, loop_region, loop_max_area,
             vertex_edge, vertex_segment, entries, meta, scales, enc, stack, hits,
             seg_ends, corner_angle, cluster_corners, sin2, off, lens, has_quality, check_segments, max_area,
-            use_local_area, max_steiner, no_steiner, budget, size_field, size_box, progress, counters)
+            use_local_area, max_steiner, no_steiner, budget, size_field, size_box, progress, counters,
+            grid_box, grid_dims, grid_start, grid_items, grid_upper)
+        if status == STOPPED and not widened and max_steiner < 0:
+            # The first budget ran out: widen it to the one the features ask for (see
+            # geometric_budget), computed only now (a walk along every segment), once.
+            widened = True
+            wider = geometric_budget(points, n_input, seg_ends, grid_box, grid_dims, grid_start, grid_items,
+                                     budget, MEMORY_LIMIT)
+            if wider > budget:
+                budget = wider
+                continue
+        if status == STOPPED and budget >= MEMORY_LIMIT:
+            status = TOO_MANY_TRIANGLES  # not a bug: the mesh is too large for the arrays
         if status != NEED_ROOM:
             break
         n_points = counters[C_POINTS]
@@ -799,7 +859,8 @@ def refine(points, attrs, n_points, n_input, tri_vertex, twin, edge_mark, n_tri,
     if meta[Q_OVERFLOW] != 0:
         status = STOPPED  # a push found no room: cannot happen, the loop checks room first
     return (points, attrs, counters[C_POINTS], tri_vertex, twin, edge_mark, counters[C_TRI], state, region,
-            max_area_of, counters[C_STEINER], status, counters[C_LIMITED], counters[C_LIMITED_AT])
+            max_area_of, counters[C_STEINER], status, counters[C_LIMITED], counters[C_LIMITED_AT],
+            counters[C_RELAXED], counters[C_RELAXED_AT])
 
 
 NEED_ROOM = -1
@@ -816,7 +877,9 @@ C_PENDING_V = 7
 C_PENDING_RETRY = 8
 C_LIMITED = 9  # Steiner points refused at the precision limit (_note_precision_limit)
 C_LIMITED_AT = 10  # the vertex next to the first of them
-N_COUNTERS = 11
+C_RELAXED = 11  # bad triangles left because splitting them could only continue a cascade
+C_RELAXED_AT = 12  # a vertex of the first of them
+N_COUNTERS = 13
 # Lengths refinement measures by (scales, set by _queue_initially), so that an input
 # scaled by any factor is refined as the original is, not only by powers of two:
 SCALE_INV_REF2 = 0  # 1 / the squared length of the longest live edge at the start (the queue's classes)
@@ -898,7 +961,8 @@ def _star_fits(tri_vertex, twin, vertex_edge, p, entries, meta, enc, n_enc):
 def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, region, max_area_of,
                  vertex_edge, vertex_segment, entries, meta, scales, enc, stack, hits,
                  seg_ends, corner_angle, cluster_corners, sin2, off, lens, has_quality, check_segments, max_area,
-                 use_local_area, max_steiner, no_steiner, budget, size_field, size_box, progress, counters):
+                 use_local_area, max_steiner, no_steiner, budget, size_field, size_box, progress, counters,
+                 grid_box, grid_dims, grid_start, grid_items, grid_upper):
     """The refinement loop of ``refine`` on fixed arrays; returns a status, or NEED_ROOM
     (with the state saved in ``counters``) when an array is too small for the next step."""
     n_points = counters[C_POINTS]
@@ -964,6 +1028,13 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                     # the triangle is flat to rounding: its circumcentre overflowed (a walk
                     # towards NaN would end "inside" the first triangle it tried)
                     _note_precision_limit(counters, a)
+                    continue
+                if has_quality and _continues_cascade(
+                        points, a, b, c, t, px, py, n_input, seg_ends, grid_box, grid_dims, grid_start,
+                        grid_items, grid_upper, max_area, max_area_of, use_local_area, size_field, size_box):
+                    if counters[C_RELAXED] == 0:
+                        counters[C_RELAXED_AT] = a
+                    counters[C_RELAXED] += 1
                     continue
                 code, e = _walk_to(points, tri_vertex, twin, edge_mark, t, px, py)
                 held = -1
@@ -1101,6 +1172,42 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
     counters[C_STEINER] = n_steiner
     counters[C_ROUNDS] = rounds
     return status
+
+
+# Where a Steiner point's insertion radius is below 1 / CASCADE of the feature size
+# there, splitting its triangle can only continue a cascade: the triangle is left (see
+# the module docstring, "Termination"). The largest ratio feature size / insertion radius
+# in the tests and the stress campaign where refinement terminates without this stop is
+# 24 (at -q34; 16 up to -q33): CASCADE is 40 times that.
+CASCADE = 1024.0
+
+
+@helper
+def _continues_cascade(points, a, b, c, t, px, py, n_input, seg_ends, grid_box, grid_dims, grid_start, grid_items,
+                       grid_upper, max_area, max_area_of, use_local_area, size_field, size_box):
+    """True if the Steiner point (px, py) of the bad triangle t = (a, b, c) (not too large
+    for its area bound) has an insertion radius (its distance to the nearest of a, b, c)
+    below 1 / CASCADE of the feature size there (see CASCADE)."""
+    r = math.sqrt(min((px - points[a, 0]) ** 2 + (py - points[a, 1]) ** 2,
+                      (px - points[b, 0]) ** 2 + (py - points[b, 1]) ** 2,
+                      (px - points[c, 0]) ** 2 + (py - points[c, 1]) ** 2))
+    if not _feature_size_above(points, n_input, seg_ends, grid_box, grid_dims, grid_start, grid_items, grid_upper,
+                               px, py, CASCADE * r):
+        return False
+    bound = max_area if max_area > 0.0 else math.inf
+    if use_local_area and max_area_of[t] > 0.0:
+        bound = min(bound, max_area_of[t])
+    if size_field.shape[0] > 0:
+        h = _field_at(size_field, size_box, px, py)
+        bound = min(bound, EQUILATERAL_AREA * h * h)
+    area = 0.5 * abs((points[b, 0] - points[a, 0]) * (points[c, 1] - points[a, 1])
+                     - (points[b, 1] - points[a, 1]) * (points[c, 0] - points[a, 0]))
+    if area > bound:
+        return False  # too large: the area bound is always reachable
+    # the size the area bound asks for (the edge of an equilateral triangle of that area)
+    if not CASCADE * r < 1.52 * math.sqrt(bound):
+        return False
+    return True
 
 
 @helper
@@ -1636,3 +1743,231 @@ def _examine_star(points, tri_vertex, twin, edge_mark, state, max_area_of, verte
         if e == start:
             break
     return n_enc, half_u, half_v
+
+
+# --- local feature size: a lower bound from a bucket grid over the input features ---
+#
+# The features are the vertices refinement starts from (n_input: input vertices and
+# segment crossings) and the pieces of segments between them (seg_ends). For a point p,
+# feature_size(p) is the second smallest of p's distances to distinct features. Any two
+# distinct features are at least that far from p in the farther of the two, so this is
+# at most Ruppert's local feature size (the radius of the smallest disk about p that
+# meets two features not incident to each other); it is also 1-Lipschitz (the k-th
+# smallest of 1-Lipschitz functions is), which the per-cell bounds below rely on. Unlike
+# Ruppert's lfs it counts incident features: inside a wedge of angle theta at a corner it
+# is about theta times the distance to the apex, which is how fine refinement
+# legitimately gets there, while Ruppert's stays at the distance to the next feature.
+
+# Grid cells per feature (about): a query then scans a few cells of a few features each.
+CELLS_PER_FEATURE = 1.0
+
+
+@kernel
+def feature_grid(points, n_input, seg_ends):
+    """The bucket grid of the features (vertices 0..n_input-1; pieces seg_ends[1:]):
+    (box (4,) [x0, y0, h, 0] of square cells of side h, dims (2,) [nx, ny], start
+    (nx ny + 1,) int64, items (m,) int64: the features meeting cell c are
+    items[start[c]:start[c + 1]], vertex v as v, piece row s as n_input + s - 1; upper
+    (nx ny,) float64 per cell an upper bound of feature_size over it, -1 until needed)."""
+    n_seg = seg_ends.shape[0] - 1
+    x0 = math.inf
+    y0 = math.inf
+    x1 = -math.inf
+    y1 = -math.inf
+    for v in range(n_input):
+        x0 = min(x0, points[v, 0])
+        y0 = min(y0, points[v, 1])
+        x1 = max(x1, points[v, 0])
+        y1 = max(y1, points[v, 1])
+    w = x1 - x0
+    ht = y1 - y0
+    n_feat = n_input + n_seg
+    cells = max(CELLS_PER_FEATURE * n_feat, 1.0)
+    h = math.sqrt(w * ht / cells) if w > 0.0 and ht > 0.0 else max(w, ht) / cells
+    h = max(h, max(w, ht) / 4096.0, 1e-300)  # (thin boxes: at most 4096 cells a side)
+    nx = min(int(w / h) + 1, 4096)
+    ny = min(int(ht / h) + 1, 4096)
+    box = np.array([x0, y0, h, 0.0])
+    dims = np.array([nx, ny], dtype=np.int64)
+    count = np.zeros(nx * ny + 1, dtype=np.int64)
+    for v in range(n_input):
+        count[_cell_of(box, dims, points[v, 0], points[v, 1]) + 1] += 1
+    for s in range(1, n_seg + 1):
+        _register_piece(points, box, dims, seg_ends[s, 0], seg_ends[s, 1], count, count, 0, False)
+    for c in range(nx * ny):
+        count[c + 1] += count[c]
+    start = count.copy()
+    items = np.empty(start[nx * ny], dtype=np.int64)
+    fill = start[:nx * ny].copy()
+    for v in range(n_input):
+        c = _cell_of(box, dims, points[v, 0], points[v, 1])
+        items[fill[c]] = v
+        fill[c] += 1
+    for s in range(1, n_seg + 1):
+        _register_piece(points, box, dims, seg_ends[s, 0], seg_ends[s, 1], fill, items, n_input + s - 1, True)
+    upper = np.full(nx * ny, -1.0)
+    return box, dims, start, items, upper
+
+
+@helper
+def _cell_of(box, dims, x, y):
+    """The grid cell holding (x, y) (clamped to the grid)."""
+    i = min(max(int(math.floor((x - box[0]) / box[2])), 0), dims[0] - 1) if math.isfinite(x) else 0
+    j = min(max(int(math.floor((y - box[1]) / box[2])), 0), dims[1] - 1) if math.isfinite(y) else 0
+    return j * dims[0] + i
+
+
+@helper
+def _register_piece(points, box, dims, u, v, fill, items, item, write):
+    """Each cell the segment uv crosses (by rows: the x range of uv within each row's band,
+    widened by a cell's rounding) gets the item: counted in fill[c + 1] (write False), or
+    written at items[fill[c]] (write True)."""
+    ux = points[u, 0]
+    uy = points[u, 1]
+    vx = points[v, 0]
+    vy = points[v, 1]
+    h = box[2]
+    nx = dims[0]
+    j0 = _cell_of(box, dims, ux, min(uy, vy)) // nx
+    j1 = _cell_of(box, dims, ux, max(uy, vy)) // nx
+    for j in range(j0, j1 + 1):
+        lo_y = max(min(uy, vy), box[1] + j * h)
+        hi_y = min(max(uy, vy), box[1] + (j + 1) * h)
+        if vy != uy:
+            xa = ux + (vx - ux) * ((lo_y - uy) / (vy - uy))
+            xb = ux + (vx - ux) * ((hi_y - uy) / (vy - uy))
+        else:
+            xa = ux
+            xb = vx
+        i0 = _cell_of(box, dims, min(xa, xb), box[1]) % nx
+        i1 = _cell_of(box, dims, max(xa, xb), box[1]) % nx
+        for i in range(max(i0 - 1, 0), min(i1 + 1, nx - 1) + 1):
+            c = j * nx + i
+            if write:
+                items[fill[c]] = item
+                fill[c] += 1
+            else:
+                fill[c + 1] += 1
+
+
+@helper
+def _distance_to_feature(points, n_input, seg_ends, f, px, py):
+    """Distance from (px, py) to feature f (a vertex below n_input, else a piece)."""
+    if f < n_input:
+        return math.sqrt((points[f, 0] - px) ** 2 + (points[f, 1] - py) ** 2)
+    s = f - n_input + 1
+    ax = points[seg_ends[s, 0], 0]
+    ay = points[seg_ends[s, 0], 1]
+    dx = points[seg_ends[s, 1], 0] - ax
+    dy = points[seg_ends[s, 1], 1] - ay
+    qx = px - ax
+    qy = py - ay
+    l2 = dx * dx + dy * dy
+    t = (qx * dx + qy * dy) / l2 if l2 > 0.0 else 0.0
+    t = min(max(t, 0.0), 1.0)
+    return math.sqrt((qx - t * dx) ** 2 + (qy - t * dy) ** 2)
+
+
+@helper
+def feature_size(points, n_input, seg_ends, box, dims, start, items, px, py):
+    """The second smallest distance from (px, py) to distinct features (see above; inf if
+    there are fewer than two): rings of cells around the point's cell, until the next
+    ring cannot hold anything nearer."""
+    nx = dims[0]
+    ny = dims[1]
+    h = box[2]
+    c = _cell_of(box, dims, px, py)
+    ci = c % nx
+    cj = c // nx
+    d1 = math.inf
+    d2 = math.inf
+    f1 = -1
+    for k in range(max(nx, ny)):
+        for j in range(max(cj - k, 0), min(cj + k, ny - 1) + 1):
+            edge_row = j == cj - k or j == cj + k
+            step = 1 if edge_row else 2 * k
+            i = ci - k
+            while i <= ci + k:
+                if 0 <= i < nx:
+                    cell = j * nx + i
+                    for m in range(start[cell], start[cell + 1]):
+                        f = items[m]
+                        if f == f1:
+                            continue
+                        d = _distance_to_feature(points, n_input, seg_ends, f, px, py)
+                        if d < d1:
+                            d2 = d1
+                            d1 = d
+                            f1 = f
+                        elif d < d2:
+                            d2 = d
+                i += step if step > 0 else 1
+        # whatever is outside the scanned block is at least this far (no side beyond the
+        # grid, where there is nothing)
+        reach = math.inf
+        if ci - k > 0:
+            reach = min(reach, px - (box[0] + (ci - k) * h))
+        if ci + k < nx - 1:
+            reach = min(reach, box[0] + (ci + k + 1) * h - px)
+        if cj - k > 0:
+            reach = min(reach, py - (box[1] + (cj - k) * h))
+        if cj + k < ny - 1:
+            reach = min(reach, box[1] + (cj + k + 1) * h - py)
+        if d2 <= reach:
+            break
+    return d2
+
+
+# Steiner points at most (memory, not a bug): the triangles (two per point) must stay
+# indexable by the int32 half-edge arrays.
+MEMORY_LIMIT = MAX_TRIANGLES // 2 - 1000000
+# Steiner points per unit of sum over segments of the integral of 1 / feature size along
+# them (see geometric_budget).
+PER_SEGMENT_INTEGRAL = 32.0
+
+
+@kernel
+def geometric_budget(points, n_input, seg_ends, box, dims, start, items, base, limit):
+    """The safety budget of Steiner points the features ask for: ``base`` plus
+    PER_SEGMENT_INTEGRAL times the sum over segment pieces of the integral of 1 /
+    feature_size along them (each piece walked in steps of the feature size, from a
+    sixteenth of its length from either end), at most ``limit``.
+
+    Ruppert's bound on the number of vertices is a constant times the integral of 1 /
+    lfs**2 over the domain. Away from every feature that integral is about the number of
+    features, and the logarithmic terms around the vertices are what ``base`` (200 per
+    vertex) allows for; where it is large, it is large because two features are close
+    along a length (two nearly parallel segments), and there it is concentrated in a band
+    along them whose integral across is about 1 / (the feature size on them): the
+    integral along the segments."""
+    total = 0.0
+    for s in range(1, seg_ends.shape[0]):
+        ax = points[seg_ends[s, 0], 0]
+        ay = points[seg_ends[s, 0], 1]
+        dx = points[seg_ends[s, 1], 0] - ax
+        dy = points[seg_ends[s, 1], 1] - ay
+        length = math.sqrt(dx * dx + dy * dy)
+        if not length > 0.0:
+            continue
+        f = 1.0 / 16.0
+        while f < 15.0 / 16.0 and base + PER_SEGMENT_INTEGRAL * total < limit:
+            lfs = feature_size(points, n_input, seg_ends, box, dims, start, items, ax + f * dx, ay + f * dy)
+            f += max(lfs / length, 2.0 ** -30)
+            total += 1.0
+    return int(min(base + PER_SEGMENT_INTEGRAL * total, limit))
+
+
+@helper
+def _feature_size_above(points, n_input, seg_ends, box, dims, start, items, upper, px, py, r):
+    """True if feature_size at (px, py) is above r: first against the cached upper bound
+    of its cell (its value at the centre plus half the diagonal, feature_size being
+    1-Lipschitz), which answers no for nearly every point; else exactly."""
+    c = _cell_of(box, dims, px, py)
+    if upper[c] < 0.0:
+        h = box[2]
+        cx = box[0] + ((c % dims[0]) + 0.5) * h
+        cy = box[1] + ((c // dims[0]) + 0.5) * h
+        upper[c] = feature_size(points, n_input, seg_ends, box, dims, start, items, cx, cy) + 0.7072 * h
+    if not r < upper[c]:
+        return False
+    return r < feature_size(points, n_input, seg_ends, box, dims, start, items, px, py)
