@@ -406,6 +406,12 @@ def _run_pslg(data: PSLG, options: Options, report: Report | None, refinement: R
                       f"than double precision can split (the first next to ({x:.17g}, {y:.17g})); the angle and "
                       "area bounds" + (" and the conforming Delaunay property" if options.conforming_delaunay else "")
                       + " are not met there", RefinementWarning, stacklevel=4)
+    if res.cascade_stops:
+        x, y = res.cascade_stop_at
+        warnings.warn(f"refinement left {res.cascade_stops} triangle(s) below the angle bound where splitting them "
+                      "could only continue a cascade of ever smaller splits, far below the size of the input's "
+                      f"features there (the first next to ({x:.17g}, {y:.17g})); the angle bound is not met there",
+                      RefinementWarning, stacklevel=4)
     inputs.warn_duplicates(data.points, res.n_duplicates)
     with_attributes = data.cell_values is not None and not np.isnan(data.cell_values[:, 0]).all()
     regions = res.triangle_region if len(data.regions) or with_attributes else None

@@ -39,6 +39,8 @@ class MeshResult(NamedTuple):
     steiner_limit_reached: bool = False
     precision_limited: int = 0  # Steiner points refused: the feature is below double precision
     precision_limit_at: tuple[float, float] | None = None  # where the first of them was
+    cascade_stops: int = 0  # bad triangles left: splitting them could only continue a cascade
+    cascade_stop_at: tuple[float, float] | None = None  # a vertex of the first of them
 
 
 class Refinement(NamedTuple):
@@ -189,7 +191,9 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
                       info[_pipeline.INFO_DUPLICATES], info[_pipeline.INFO_STEINER],
                       info[_pipeline.INFO_REFINE_STATUS] == _refine.STEINER_LIMIT,
                       info[_pipeline.INFO_PRECISION_LIMITED],
-                      (float(limit_xy[0]), float(limit_xy[1])) if info[_pipeline.INFO_PRECISION_LIMITED] else None)
+                      (float(limit_xy[0]), float(limit_xy[1])) if info[_pipeline.INFO_PRECISION_LIMITED] else None,
+                      info[_pipeline.INFO_RELAXED],
+                      (float(limit_xy[2]), float(limit_xy[3])) if info[_pipeline.INFO_RELAXED] else None)
 
 
 _AFTER_RECOVERY = (_pipeline.FINISHED, _pipeline.STAGE_CARVING, _pipeline.STAGE_REFINEMENT, _pipeline.STAGE_CHECK)
