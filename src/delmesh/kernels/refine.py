@@ -975,6 +975,15 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
     candidate_lens = min(lens, CANDIDATE_LENS) if lens > 0.0 else lens
     # the domain's size, for _across_rounding: the longest edge refinement started from
     extent = 1.0 / math.sqrt(scales[SCALE_INV_REF2])
+    # the cascade test's grid as scalars, and the size the global area bound asks for
+    grid_x0 = grid_box[0]
+    grid_y0 = grid_box[1]
+    grid_inv_h = 1.0 / grid_box[2]
+    grid_nx = grid_dims[0]
+    grid_ny = grid_dims[1]
+    # (feature sizes are at most the grid's diagonal: a cascade test below it never fires,
+    # and most Steiner points of small inputs are not below it)
+    area_size = min(1.52 * math.sqrt(max_area) if max_area > 0.0 else math.inf, grid_box[3])
     while n_enc > 0 or meta[Q_COUNT] > 0 or counters[C_PENDING] >= 0:
         if (3 * (n_tri + 2) > tri_vertex.shape[0] or n_tri + 2 > state.shape[0]
                 or 0 < region.shape[0] < n_tri + 2 or 0 < max_area_of.shape[0] < n_tri + 2
@@ -1029,7 +1038,13 @@ def _refine_loop(points, attrs, n_input, tri_vertex, twin, edge_mark, state, reg
                     # towards NaN would end "inside" the first triangle it tried)
                     _note_precision_limit(counters, a)
                     continue
-                if has_quality and _continues_cascade(
+                # (the cheap part of the cascade test inline: the call passes a dozen arrays)
+                cascade_r = CASCADE * math.sqrt(min((px - points[a, 0]) ** 2 + (py - points[a, 1]) ** 2,
+                                                    (px - points[b, 0]) ** 2 + (py - points[b, 1]) ** 2,
+                                                    (px - points[c, 0]) ** 2 + (py - points[c, 1]) ** 2))
+                cell = (min(max(int((py - grid_y0) * grid_inv_h), 0), grid_ny - 1) * grid_nx
+                        + min(max(int((px - grid_x0) * grid_inv_h), 0), grid_nx - 1)) if cascade_r < area_size else 0
+                if has_quality and cascade_r < area_size and (grid_upper[cell] < 0.0 or cascade_r < grid_upper[cell]) and _continues_cascade(
                         points, a, b, c, t, px, py, n_input, seg_ends, grid_box, grid_dims, grid_start,
                         grid_items, grid_upper, max_area, max_area_of, use_local_area, size_field, size_box):
                     if counters[C_RELAXED] == 0:
@@ -1765,7 +1780,7 @@ CELLS_PER_FEATURE = 1.0
 @kernel
 def feature_grid(points, n_input, seg_ends):
     """The bucket grid of the features (vertices 0..n_input-1; pieces seg_ends[1:]):
-    (box (4,) [x0, y0, h, 0] of square cells of side h, dims (2,) [nx, ny], start
+    (box (4,) [x0, y0, h, diagonal of the box] of square cells of side h, dims (2,) [nx, ny], start
     (nx ny + 1,) int64, items (m,) int64: the features meeting cell c are
     items[start[c]:start[c + 1]], vertex v as v, piece row s as n_input + s - 1; upper
     (nx ny,) float64 per cell an upper bound of feature_size over it, -1 until needed)."""
@@ -1787,24 +1802,33 @@ def feature_grid(points, n_input, seg_ends):
     h = max(h, max(w, ht) / 4096.0, 1e-300)  # (thin boxes: at most 4096 cells a side)
     nx = min(int(w / h) + 1, 4096)
     ny = min(int(ht / h) + 1, 4096)
-    box = np.array([x0, y0, h, 0.0])
-    dims = np.array([nx, ny], dtype=np.int64)
-    count = np.zeros(nx * ny + 1, dtype=np.int64)
+    box = np.empty(4)
+    box[0] = x0
+    box[1] = y0
+    box[2] = h
+    box[3] = math.sqrt(w * w + ht * ht)  # feature_size is at most this anywhere in the box
+    dims = np.empty(2, dtype=np.int64)
+    dims[0] = nx
+    dims[1] = ny
+    # counts in start[c + 1], summed; then start[c] is cell c's fill cursor, which ends at
+    # cell c + 1's start, and the starts are shifted back (no second array)
+    start = np.zeros(nx * ny + 1, dtype=np.int64)
     for v in range(n_input):
-        count[_cell_of(box, dims, points[v, 0], points[v, 1]) + 1] += 1
+        start[_cell_of(box, dims, points[v, 0], points[v, 1]) + 1] += 1
     for s in range(1, n_seg + 1):
-        _register_piece(points, box, dims, seg_ends[s, 0], seg_ends[s, 1], count, count, 0, False)
+        _register_piece(points, box, dims, seg_ends[s, 0], seg_ends[s, 1], start, start, 0, False)
     for c in range(nx * ny):
-        count[c + 1] += count[c]
-    start = count.copy()
+        start[c + 1] += start[c]
     items = np.empty(start[nx * ny], dtype=np.int64)
-    fill = start[:nx * ny].copy()
     for v in range(n_input):
         c = _cell_of(box, dims, points[v, 0], points[v, 1])
-        items[fill[c]] = v
-        fill[c] += 1
+        items[start[c]] = v
+        start[c] += 1
     for s in range(1, n_seg + 1):
-        _register_piece(points, box, dims, seg_ends[s, 0], seg_ends[s, 1], fill, items, n_input + s - 1, True)
+        _register_piece(points, box, dims, seg_ends[s, 0], seg_ends[s, 1], start, items, n_input + s - 1, True)
+    for c in range(nx * ny, 0, -1):
+        start[c] = start[c - 1]
+    start[0] = 0
     upper = np.full(nx * ny, -1.0)
     return box, dims, start, items, upper
 
