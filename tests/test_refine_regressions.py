@@ -104,3 +104,39 @@ def _triangulate_quietly(data, switches):
         warnings.simplefilter("ignore")
         grid = delmesh.triangulate(data, switches)
     return np.asarray(grid.points), np.asarray(grid.cells)
+
+
+def _smallest_angle_degrees(points, cells) -> float:
+    """The smallest angle, in degrees, of the triangles, computed on the coordinates
+    normalised to the unit box (angles do not change under scaling)."""
+    p = np.asarray(points, float)
+    p = (p - p.min(0)) / (p.max(0) - p.min(0))
+    t = p[np.asarray(cells)]
+    worst = 180.0
+    for i in range(3):
+        u = t[:, (i + 1) % 3] - t[:, i]
+        v = t[:, (i + 2) % 3] - t[:, i]
+        c = (u * v).sum(1) / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1))
+        worst = min(worst, float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))).min()))
+    return worst
+
+
+@pytest.mark.parametrize("switches", ["pq30D", "pq30"])
+@pytest.mark.parametrize("scale", [1.0, 1e52, 1e53, 1e60, 1e100, 1e150, 1e-53, 1e-60, 1e-100, 1e-150,
+                                   2.0 ** 200, 2.0 ** -200])
+def test_quality_bound_is_met_at_every_scale(switches, scale):
+    """The quality test compares products of degree 6 in the coordinates: beyond ~1e51
+    they overflowed and below ~1e-52 they underflowed (inf < inf, 0 < 0), no triangle
+    was ever bad, and the mesh had 0.57 degree angles without a warning. Scaling by a
+    power of two is exact, so it must give the very same mesh."""
+    v = np.array([(0, 0), (1, 0), (1, 1), (0, 1), (0.01, 0.01), (0.75, 0.01)]) * scale
+    seg = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (4, 5)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no feature here is near double precision's limits
+        grid = delmesh.triangulate({"vertices": v, "segments": seg}, switches)
+    assert _smallest_angle_degrees(grid.points, grid.cells) >= 30.0 - 1e-7
+    if scale in (2.0 ** 200, 2.0 ** -200):
+        ref = delmesh.triangulate({"vertices": v / scale, "segments": seg}, switches)
+        assert np.array_equal(grid.cells, ref.cells)
+        assert np.array_equal(grid.points, ref.points * scale)
+

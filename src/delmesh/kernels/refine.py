@@ -126,6 +126,13 @@ FLAT_LENS = 0.5
 CANDIDATE_LENS = 0.5
 
 
+# Products of squared lengths (degree 4 in _encroaches, 6 in _is_bad) are used as they
+# are inside this range (~1e-271 to ~1e271: no overflow, no subnormals) and recomputed on
+# coordinate differences scaled by one power of two outside it.
+PRODUCT_MIN = 2.0 ** -900
+PRODUCT_MAX = 2.0 ** 900
+
+
 @helper
 def _orient(points, a, b, c):
     return orient2d(points[a, 0], points[a, 1], points[b, 0], points[b, 1], points[c, 0], points[c, 1])
@@ -149,7 +156,17 @@ def _encroaches(ax, ay, bx, by, wx, wy, lens):
         return False
     if lens <= 0.0:
         return True
-    return dot * dot >= lens * lens * (ux * ux + uy * uy) * (vx * vx + vy * vy)
+    lu = ux * ux + uy * uy
+    lv = vx * vx + vy * vy
+    if not PRODUCT_MIN < lu * lv < PRODUCT_MAX:
+        # degree 4: beyond ~1e77 (inf >= inf) or below ~1e-77 (0 >= 0) every obtuse
+        # apex encroached, the lens became the diametral circle; rescale by a power of two
+        shift = math.frexp(max(abs(ux), abs(uy), abs(vx), abs(vy)))[1]
+        ux, uy, vx, vy = math.ldexp(ux, -shift), math.ldexp(uy, -shift), math.ldexp(vx, -shift), math.ldexp(vy, -shift)
+        dot = ux * vx + uy * vy
+        lu = ux * ux + uy * uy
+        lv = vx * vx + vy * vy
+    return dot * dot >= lens * lens * lu * lv
 
 
 @helper
@@ -257,7 +274,22 @@ def _is_bad(points, a, b, c, sin2_bound, max_area, local_area, size_field, size_
     if lca < shortest:
         k = 2
         shortest = lca
-    angle_bad = cross * cross * shortest < sin2_bound * (lab * lbc * lca)
+    product = lab * lbc * lca
+    if not PRODUCT_MIN < product < PRODUCT_MAX:
+        # degree 6 in the coordinates: it overflows for edges beyond ~1e51 and underflows
+        # below ~1e-52 (inf < inf, 0 < 0: no triangle was ever bad). Redo it on the
+        # differences scaled by one power of two (exact) to a largest one in [0.5, 1).
+        _, shift = math.frexp(max(abs(bx - ax), abs(by - ay), abs(cx - ax), abs(cy - ay), abs(cx - bx), abs(cy - by)))
+        ux, uy = math.ldexp(bx - ax, -shift), math.ldexp(by - ay, -shift)
+        vx, vy = math.ldexp(cx - ax, -shift), math.ldexp(cy - ay, -shift)
+        wx, wy = math.ldexp(cx - bx, -shift), math.ldexp(cy - by, -shift)
+        sab, sbc, sca = ux * ux + uy * uy, wx * wx + wy * wy, vx * vx + vy * vy
+        scross = ux * vy - uy * vx
+        product = sab * sbc * sca
+        cross_k = scross * scross * min(sab, sbc, sca)
+    else:
+        cross_k = cross * cross * shortest
+    angle_bad = cross_k < sin2_bound * product
     area_bad = (max_area > 0.0 and area > max_area) or (local_area > 0.0 and area > local_area)
     if not area_bad and size_field.shape[0] > 0:
         h = _field_at(size_field, size_box, (ax + bx + cx) / 3.0, (ay + by + cy) / 3.0)
@@ -324,6 +356,10 @@ def _in_segment_cluster(points, tri_vertex, t, k, vertex_segment, seg_ends, corn
     return False
 
 
+STEINER_MIN = 2.0 ** -300  # steiner_point computes unscaled when the triangle's largest
+STEINER_MAX = 2.0 ** 300  # coordinate difference lies in this range (~1e-90 to ~1e90)
+
+
 @inlined_helper
 def steiner_point(points, a, b, c, off_centre_factor):
     """Circumcentre of (a, b, c), or the off-centre when it is closer to the shortest edge.
@@ -345,6 +381,14 @@ def steiner_point(points, a, b, c, off_centre_factor):
     by = points[b, 1] - ay
     cx = points[c, 0] - ax
     cy = points[c, 1] - ay
+    # the numerators below are of degree 3 in the differences: they overflow beyond
+    # ~1e102 and underflow below ~1e-102; outside that, compute on differences scaled by
+    # one power of two (exact) and scale the centre back
+    shift = 0
+    big = max(abs(bx), abs(by), abs(cx), abs(cy))
+    if not STEINER_MIN < big < STEINER_MAX:
+        shift = math.frexp(big)[1]
+        bx, by, cx, cy = math.ldexp(bx, -shift), math.ldexp(by, -shift), math.ldexp(cx, -shift), math.ldexp(cy, -shift)
     d = 2.0 * (bx * cy - by * cx)
     b2 = bx * bx + by * by
     c2 = cx * cx + cy * cy
@@ -360,6 +404,8 @@ def steiner_point(points, a, b, c, off_centre_factor):
         if dist > limit:
             ux = mx + dx * (limit / dist)
             uy = my + dy * (limit / dist)
+    if shift != 0:
+        ux, uy = math.ldexp(ux, shift), math.ldexp(uy, shift)
     return ax + ux, ay + uy
 
 
