@@ -607,8 +607,9 @@ def warm_up() -> None:
 
 def precision_limited(messages: list[str]) -> bool:
     """True if delmesh's warnings (run_delmesh's strings) say that refinement left features
-    below double precision unrefined: the bounds are not met there, and it says so."""
-    return any("smaller than double precision" in m for m in messages)
+    below double precision unrefined, or left triangles where splitting them could only
+    continue a cascade: the bounds are not met there, and it says so."""
+    return any("smaller than double precision" in m or "could only continue a cascade" in m for m in messages)
 
 
 def run_delmesh(case: Case):

@@ -634,7 +634,7 @@ def test_area_bound_beyond_the_index_range_is_refused(area):
     7e8: a clear error before any work, not an overflow or hours of refinement."""
     square = {"vertices": np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float),
               "segments": np.array([[0, 1], [1, 2], [2, 3], [3, 0]])}
-    with pytest.raises(DelmeshError, match="ask for about .* triangles"):
+    with pytest.raises(DelmeshError, match=r"the mesh would need about 1\.5e\+(12|09) triangles or more"):
         delmesh.triangulate(square, "pqa" + area)
 
 # ---------------------------------------------------------------------------

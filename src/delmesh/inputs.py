@@ -721,9 +721,12 @@ def raise_for_pipeline(info: list[int], demand: float, data: PSLG) -> None:
         _raise_for_carving(int(info[_pipeline.INFO_CODE]), int(info[_pipeline.INFO_WHICH]), data.holes, data.regions)
     status = info[_pipeline.INFO_REFINE_STATUS]
     if status == _refine.TOO_MANY_TRIANGLES:
+        # (raised before refining, when the area bounds alone ask for too many, or when
+        # refinement reaches the arrays' limit, near features far smaller than the domain)
         raise InvalidInputError(
-            f"the area bounds ask for about {demand:.3g} triangles, more than delmesh's "
-            f"mesh arrays can index ({_refine.MAX_TRIANGLES:.3g}): use a larger maximum area")
+            f"the mesh would need about {demand:.3g} triangles or more (for the area bounds, or for "
+            f"the angle bound near the input's smallest features), more than delmesh's mesh arrays "
+            f"can index ({_refine.MAX_TRIANGLES:.3g}): use a larger maximum area or a smaller angle bound")
     if status == _refine.INTERRUPTED:
         raise KeyboardInterrupt
     raise RuntimeError("refinement exceeded its safety budget of Steiner points; please report this input")
