@@ -178,7 +178,7 @@ def _array(value: Any, name: str) -> np.ndarray:
 
 def _real_array(value: Any, name: str) -> np.ndarray:
     arr = _array(value, name)
-    # (dtype kinds: np.issubdtype costs a microsecond a call, on every small input)
+    # (dtype kinds tested directly: cheaper than np.issubdtype, design-notes.md)
     kind = arr.dtype.kind
     if kind not in "iuf":
         if kind == "c":
@@ -258,8 +258,7 @@ def index_rows(value: Any, name: str, width: int | tuple[int, ...], count: int |
     arr = _integers(arr, name, noun)
     if arr.size:
         if arr.size <= _SMALL:
-            # (a numpy reduction costs 5-10 us right after a kernel ran, with the caches
-            # cold: a tenth of a small mesh's whole call; Python's min and max, 1-2 us)
+            # (Python's min and max: cheaper than numpy's on small arrays, design-notes.md)
             numbers = arr.ravel().tolist()
             lo, hi = min(numbers), max(numbers)
         else:
