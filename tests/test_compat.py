@@ -731,3 +731,22 @@ def test_a_non_finite_vertex_is_named_before_too_few_vertices():
     with pytest.raises(delmesh.InvalidInputError, match="vertex 1 has a non-finite"):
         compat.triangulate({"vertices": np.array([[0, 0], [np.nan, 1]]),
                             "segments": np.array([[0, 1]], np.int32)}, "p")
+
+
+def test_refining_a_mesh_with_a_duplicate_vertex():
+    """-r of a mesh whose triangles use a later copy of a vertex (PyPI triangle's outputs
+    keep duplicate input vertices): the same triangles by coordinates, with the copies
+    merged and a warning; it used to fail delmesh's own integrity check (InternalError)."""
+    d = {"vertices": np.array([[0, 0], [1, 0], [0, 1], [0, 0], [1, 1]], float),
+         "triangles": np.array([[3, 1, 2], [1, 4, 2]])}
+    theirs = pypi.triangulate(d, "r")
+    with pytest.warns(delmesh.DuplicatePointsWarning, match="vertex 3, same as vertex 0"):
+        ours = compat.triangulate(d, "r")
+
+    def by_coordinates(out):
+        return {tuple(sorted(map(tuple, out["vertices"][t].tolist()))) for t in out["triangles"]}
+    assert by_coordinates(ours) == by_coordinates(theirs)
+    assert_locally_delaunay(ours["vertices"], ours["triangles"])
+    refined = compat.triangulate(d, "ra0.05")
+    assert triangle_areas(refined["vertices"][refined["triangles"]]).max() <= 0.05
+    assert np.isclose(triangle_areas(refined["vertices"][refined["triangles"]]).sum(), 1.0)
