@@ -435,3 +435,21 @@ def test_improve_takes_any_real_size():
     with pytest.raises(InvalidInputError, match="improve: size must be positive, got -0.5"):
         delmesh.improve(_unit_grid(), size=Fraction(-1, 2))
 
+
+
+@pytest.mark.parametrize("scale, switches", [(1e299, "q"), (1e299, "q23.6a0.16328"), (1e200, "p"), (1e-200, "p"),
+                                             (1e-200, "pq30")])
+def test_segments_and_refinement_refuse_coordinates_beyond_their_range(scale, switches):
+    """Coordinates near 1e300 gave a bare OverflowError or 'negative dimensions' from
+    refinement, 'segment recovery failed' from -p; at 1e-200 two crossing segments lost
+    their crossing vertex and -p returned a mesh without one of them, silently. Point
+    sets without refinement have no such limit."""
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.2, 0.3], [0.7, 0.6], [0.1, 0.8], [0.9, 0.2]]) * scale
+    d = {"vertices": square, "segments": [[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [6, 7]]}
+    if "p" not in switches:
+        d = {"vertices": square}
+    for call in (lambda: delmesh.triangulate(d, switches), lambda: compat.triangulate(d, switches)):
+        with pytest.raises(InvalidInputError, match=r"meshing with segments or refinement needs magnitudes up to "
+                                                    r"1e\+150 and an extent of at least 1e-150"):
+            call()
+    assert delmesh.triangulate({"vertices": square}).n_cells == 10  # the points' Delaunay triangulation

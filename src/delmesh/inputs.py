@@ -671,6 +671,30 @@ def check_exact_range(points: np.ndarray) -> None:
             f"coordinates to 0")
 
 
+# Segments and refinement compute with products of coordinate differences (segment
+# crossings, circumcentres, quality tests; refinement rescales its own, kernels/refine.py):
+# they stay in floating point's range for inputs within these bounds, where they are
+# tested (tests/test_refine_regressions.py); beyond them a crossing underflowed to nothing
+# (two crossing segments at 1e-200 lost their crossing vertex) or overflowed.
+MAGNITUDE_MAX = 1e150  # the largest |coordinate|
+EXTENT_MIN = 1e-150  # the smallest extent (width or height of the bounding box, the larger)
+
+
+def check_constrained_range(points: np.ndarray) -> None:
+    """Raise InvalidInputError if checked (n, 2) points are too large or span too small
+    an extent for meshing with segments or refinement (MAGNITUDE_MAX, EXTENT_MIN)."""
+    if not len(points):
+        return
+    big = float(np.abs(points).max())
+    extent = float(np.ptp(points, axis=0).max())
+    if big > MAGNITUDE_MAX or 0 < extent < EXTENT_MIN:
+        raise InvalidInputError(
+            f"vertices: coordinates up to {big:.3g} in magnitude over an extent of {extent:.3g}; meshing with "
+            f"segments or refinement needs magnitudes up to {MAGNITUDE_MAX:.0e} and an extent of at least "
+            f"{EXTENT_MIN:.0e} (products of coordinate differences would overflow or underflow): rescale the "
+            "input")
+
+
 def check_triangulable(points: np.ndarray) -> None:
     """What must hold before a triangulation kernel runs on checked (n, 2) points: at
     least three of them (DegenerateInputError), magnitudes in the exact range."""

@@ -163,6 +163,8 @@ def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: b
     if options.user_test and unsuitable is None:
         raise OptionsError("-u needs a test: pass unsuitable=callable (Python API) to triangulate")
     refinement = _refinement(options, size, data.points)
+    if len(data.segments) or refinement is not None or unsuitable is not None:
+        inputs.check_constrained_range(data.points)
     if options.pslg or refinement is not None or unsuitable is not None:
         arrays = _run_pslg(data, options, report, refinement, triangle_layout, progress)
         if unsuitable is not None:
