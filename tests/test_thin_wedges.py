@@ -27,7 +27,7 @@ import pytest
 
 import delmesh
 from delmesh.checks import structural_problem
-from delmesh.mesher import RefinementWarning
+from delmesh.mesher import BELOW_BOUND, RefinementWarning
 from stress_cases import input_angles
 from stress_check import Expectations, check_mesh
 
@@ -54,7 +54,31 @@ def mesh_and_check(V, S, switches="pq25"):
     expect = Expectations(vertices=V, segments=S, hull_boundary=False, min_angle=25.0,
                           wedges=input_angles(V, S, False, ((BOX, 1),)))
     verdict = check_mesh(grid.points, grid.cells, expect)
-    return grid, verdict, [str(w.message) for w in caught if issubclass(w.category, RefinementWarning)]
+    # (the count of triangles left below the bound, at the small input angles, is not
+    # one of the warnings that something was left unresolved; test_the_warning_counts...)
+    return grid, verdict, [str(w.message) for w in caught
+                           if issubclass(w.category, RefinementWarning) and BELOW_BOUND not in str(w.message)]
+
+
+@pytest.mark.parametrize("width", [1e-4, 1e-8])
+def test_the_warning_counts_the_triangles_left_below_the_bound(width):
+    """The warning about triangles below the bound counts them as an independent angle
+    computation does (up to triangles within 1e-6 degrees of the bound, which rounding
+    may put on either side)."""
+    V, S = thin_wedge(width)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        grid = delmesh.triangulate({"vertices": V, "segments": S}, "pq25")
+    (message,) = [str(w.message) for w in caught if BELOW_BOUND in str(w.message)]
+    said = int(message.split(" ", 1)[0])
+    p = grid.points[grid.cells]
+    smallest = np.full(len(p), 180.0)
+    for i in range(3):
+        u, v = p[:, (i + 1) % 3] - p[:, i], p[:, (i + 2) % 3] - p[:, i]
+        cos = (u * v).sum(1) / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1))
+        smallest = np.minimum(smallest, np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+    assert (smallest < 25 - 1e-6).sum() <= said <= (smallest < 25 + 1e-6).sum()
+    assert said > 0
 
 
 @pytest.mark.parametrize("width", [1e-4, 1e-6, 1e-8])

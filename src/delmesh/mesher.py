@@ -8,6 +8,7 @@ jettisoned (-j) and regional attributes (-A).
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import time
@@ -166,10 +167,13 @@ def mesh(source, options: Options, *, size=None, unsuitable=None, with_report: b
     if len(data.segments) or refinement is not None or unsuitable is not None:
         inputs.check_constrained_range(data.points)
     if options.pslg or refinement is not None or unsuitable is not None:
-        arrays = _run_pslg(data, options, report, refinement, triangle_layout, progress)
-        if unsuitable is not None:
-            arrays = _refine_until_suitable(arrays, options, report, unsuitable, size, progress,
-                                            steiner_used=max(len(arrays.points) - len(data.points), 0))
+        if unsuitable is None:
+            arrays = _run_pslg(data, options, report, refinement, triangle_layout, progress)
+        else:
+            with _only_the_last(BELOW_BOUND):  # (each -u round says it of its own mesh)
+                arrays = _run_pslg(data, options, report, refinement, triangle_layout, progress)
+                arrays = _refine_until_suitable(arrays, options, report, unsuitable, size, progress,
+                                                steiner_used=max(len(arrays.points) - len(data.points), 0))
     else:
         arrays = _run_points(data, options, report)  # (int64: triangle_layout is the pipeline's)
     if report is not None:
@@ -326,6 +330,22 @@ def _goals(options: Options, size, points) -> Refinement | None:
     )
 
 
+BELOW_BOUND = "are below the angle bound of"  # (in the warning _run_pslg gives)
+
+
+@contextlib.contextmanager
+def _only_the_last(text: str):
+    """Pass on the warnings the block gives, in order, except those whose message holds
+    ``text``: of those only the last."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    matching = [w for w in caught if text in str(w.message)]
+    for w in caught:
+        if text not in str(w.message) or w is matching[-1]:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
+
 # -u halves the flagged triangles' area bounds each round; after this many halvings any
 # float64 area is below the smallest subnormal number, so a run that gets here is a bug
 # (a round that cannot split anything ends the run first).
@@ -414,6 +434,12 @@ def _run_pslg(data: PSLG, options: Options, report: Report | None, refinement: R
                       "could only continue a cascade of ever smaller splits, far below the size of the input's "
                       f"features there (the first next to ({x:.17g}, {y:.17g})); the angle bound is not met there",
                       RefinementWarning, stacklevel=4)
+    if res.below_bound:
+        x, y = res.below_bound_at
+        warnings.warn(f"{res.below_bound} triangle(s) {BELOW_BOUND} {options.min_angle:g} degrees (the "
+                      f"first has a vertex at ({x:.17g}, {y:.17g})): refinement leaves the triangles at input angles "
+                      "or segment crossings too small for the bound, where splitting them would not end, and those "
+                      "the warnings above name", RefinementWarning, stacklevel=4)
     inputs.warn_duplicates(data.points, res.n_duplicates)
     with_attributes = data.cell_values is not None and not np.isnan(data.cell_values[:, 0]).all()
     regions = res.triangle_region if len(data.regions) or with_attributes else None

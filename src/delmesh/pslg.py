@@ -41,6 +41,8 @@ class MeshResult(NamedTuple):
     precision_limit_at: tuple[float, float] | None = None  # where the first of them was
     cascade_stops: int = 0  # bad triangles left: splitting them could only continue a cascade
     cascade_stop_at: tuple[float, float] | None = None  # a vertex of the first of them
+    below_bound: int = 0  # triangles left below the angle bound, for any of the reasons above or small input angles
+    below_bound_at: tuple[float, float] | None = None  # a vertex of the first of them
 
 
 class Refinement(NamedTuple):
@@ -193,7 +195,9 @@ def constrained_delaunay(pslg: PSLG, *, convex_hull: bool = False, ignore_holes:
                       info[_pipeline.INFO_PRECISION_LIMITED],
                       (float(limit_xy[0]), float(limit_xy[1])) if info[_pipeline.INFO_PRECISION_LIMITED] else None,
                       info[_pipeline.INFO_RELAXED],
-                      (float(limit_xy[2]), float(limit_xy[3])) if info[_pipeline.INFO_RELAXED] else None)
+                      (float(limit_xy[2]), float(limit_xy[3])) if info[_pipeline.INFO_RELAXED] else None,
+                      info[_pipeline.INFO_BELOW_BOUND],
+                      (float(limit_xy[4]), float(limit_xy[5])) if info[_pipeline.INFO_BELOW_BOUND] else None)
 
 
 _AFTER_RECOVERY = (_pipeline.FINISHED, _pipeline.STAGE_CARVING, _pipeline.STAGE_REFINEMENT, _pipeline.STAGE_CHECK)

@@ -52,7 +52,8 @@ INFO_REFINE_STATUS = 11  # refine's status (DONE, STEINER_LIMIT, ...)
 INFO_PRECISION_LIMITED = 12  # Steiner points refused at the precision limit (at limit_xy)
 INFO_CHECKED_AFTER = 13  # STAGE_CHECK: the stage after which the check failed
 INFO_RELAXED = 14  # bad triangles left where splitting them could only continue a cascade (at limit_xy[2:])
-N_INFO = 15
+INFO_BELOW_BOUND = 15  # triangles left below the angle bound, for whatever reason (at limit_xy[4:])
+N_INFO = 16
 
 
 def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes, holes, regions,
@@ -78,10 +79,10 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
     finished mesh is always checked, integrity.check_output), STAGE_CHECK if one fails.
 
     Returns (info (N_INFO,) int64 (INFO_* fields; INFO_STAGE FINISHED, or the stage that
-    stopped), demand (float: triangles the area bounds ask for), limit_xy (4,) float64
-    (where refinement first met the precision limit, see INFO_PRECISION_LIMITED, and
-    where it first left a triangle that could only continue a cascade, INFO_RELAXED;
-    else NaN), then extract_mesh's
+    stopped), demand (float: triangles the area bounds ask for), limit_xy (6,) float64
+    (where refinement first met the precision limit, see INFO_PRECISION_LIMITED, where
+    it first left a triangle that could only continue a cascade, INFO_RELAXED, and a
+    vertex of the first triangle left below the angle bound, INFO_BELOW_BOUND; else NaN), then extract_mesh's
     results: triangles (m, 3), neighbors (m, 3), region attribute per triangle (m,)
     float64, bfaces (b, 2), bface markers (b,), points (N, 2), point
     markers (N,), point attributes (N, na)), all empty if a stage stopped.
@@ -95,13 +96,13 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
      attrs) = _constrained_and_carved(points, segments, segment_markers, point_attributes, holes, regions, keep_hull,
                                       ignore_holes, cell_triangles, cell_values, released_segments, validate, info)
     if info[INFO_STAGE] != FINISHED:
-        return (info, 0.0, np.full(4, np.nan)) + _nothing(na, index_prototype)
+        return (info, 0.0, np.full(6, np.nan)) + _nothing(na, index_prototype)
     demand = 0.0
-    limit_xy = np.full(4, np.nan)
+    limit_xy = np.full(6, np.nan)
     n_before = n_points  # the corners: input vertices and segment crossings
     if refine_wanted:
         (points_all, attrs, n_points, tv, tw, mk, n_tri, live, region_attr, region_area, n_steiner,
-         refine_status, n_limited, limited_at, n_relaxed, relaxed_at, demand) = refine_carved(
+         refine_status, n_limited, limited_at, n_relaxed, relaxed_at, demand, n_below, below_at) = refine_carved(
             points_all, attrs, n_points, tv, tw, mk, n_tri, state, region_attr, region_area,
             min_angle, max_area, use_local_area, max_steiner, no_steiner, conforming, size_field, size_box,
             progress)
@@ -115,6 +116,10 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
         if n_relaxed:
             limit_xy[2] = points_all[relaxed_at, 0]
             limit_xy[3] = points_all[relaxed_at, 1]
+        info[INFO_BELOW_BOUND] = n_below
+        if n_below:
+            limit_xy[4] = points_all[below_at, 0]
+            limit_xy[5] = points_all[below_at, 1]
         if refine_status != DONE and refine_status != STEINER_LIMIT:  # the limit: only a warning
             info[INFO_STAGE] = STAGE_REFINEMENT
             return (info, demand, limit_xy) + _nothing(na, index_prototype)

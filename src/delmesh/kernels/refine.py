@@ -627,9 +627,10 @@ def refine_carved(points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, c
     it once to what the features ask for when it runs out). The arrays
     are resized up front for the mesh the area and angle bounds lead one to expect
     (growth by doubling copies everything). Returns refine's results and, last, the number of
-    triangles the area bounds ask for; status TOO_MANY_TRIANGLES (nothing refined) if
-    that is more than the arrays can index, or if refinement reached that limit (then
-    the last result is the limit, 2 MEMORY_LIMIT: the mesh needs more).
+    triangles the area bounds ask for (status TOO_MANY_TRIANGLES, nothing refined, if
+    that is more than the arrays can index, or if refinement reached that limit: then it
+    is the limit, 2 MEMORY_LIMIT, the mesh needs more), and the count of triangles left
+    below the angle bound with a vertex of the first (-1: none; _below_angle_bound).
     """
     n_all = points.shape[0]
     # Refinement works on subsegments: every constrained edge gets an id of its own, with
@@ -651,7 +652,7 @@ def refine_carved(points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, c
     if 1.5 * by_area > MAX_TRIANGLES:
         _restore_segment_ids(edge_mark, n_tri, source)
         return (points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, np.zeros(0, dtype=np.int8), region,
-                max_area_of, 0, TOO_MANY_TRIANGLES, 0, -1, 0, -1, 1.5 * by_area)
+                max_area_of, 0, TOO_MANY_TRIANGLES, 0, -1, 0, -1, 1.5 * by_area, 0, -1)
     budget = int(min(8 * by_area + 200 * (n_all + 1000), MEMORY_LIMIT))
     # a mesh meeting the area bounds has about 1.5 x by_area triangles, half as many vertices
     expected = n_all + 0.8 * by_area
@@ -675,8 +676,32 @@ def refine_carved(points, attrs, n_points, tri_vertex, twin, edge_mark, n_tri, c
                     no_steiner, conforming, budget, size_field, size_box, progress)
     _restore_segment_ids(result[5], result[6], source)
     if result[11] == TOO_MANY_TRIANGLES:
-        return result + (max(1.5 * by_area, 2.0 * MEMORY_LIMIT),)
-    return result + (1.5 * by_area,)
+        return result + (max(1.5 * by_area, 2.0 * MEMORY_LIMIT), 0, -1)
+    n_below, below_at = _below_angle_bound(result[0], result[3], result[7], result[6], min_angle, size_field,
+                                           size_box)
+    return result + (1.5 * by_area, n_below, below_at)
+
+
+@helper
+def _below_angle_bound(points, tri_vertex, live, n_tri, min_angle, size_field, size_box):
+    """(count, a vertex of the first) of the live triangles that refinement's own angle
+    test still finds below min_angle degrees: what it left (small input angles, precision
+    limits, cascade stops, -S, -Y), so that the caller can say so. (0, -1) without a bound."""
+    if min_angle <= 0.0:
+        return 0, -1
+    sin_bound = math.sin(math.radians(min_angle))
+    count = 0
+    first = -1
+    for t in range(n_tri):
+        if live[t] == 0:
+            continue
+        a = tri_vertex[3 * t]
+        if _is_bad(points, a, tri_vertex[3 * t + 1], tri_vertex[3 * t + 2], sin_bound * sin_bound, -1.0, -1.0,
+                   size_field, size_box)[0]:
+            if count == 0:
+                first = a
+            count += 1
+    return count, first
 
 
 @kernel
