@@ -750,3 +750,68 @@ def test_refining_a_mesh_with_a_duplicate_vertex():
     refined = compat.triangulate(d, "ra0.05")
     assert triangle_areas(refined["vertices"][refined["triangles"]]).max() <= 0.05
     assert np.isclose(triangle_areas(refined["vertices"][refined["triangles"]]).sum(), 1.0)
+
+
+# --- vertex markers where segments with different markers meet, side by side with PyPI
+# triangle: segments mark their ends in input order (the first nonzero marker wins, a
+# nonzero input marker is kept, a carved segment's ends keep its marker), Steiner points
+# take their segment's, and the mesh boundary's and -c's hull default is 1
+
+def _marker_cases():
+    square = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    ring = [[0, 0], [4, 0], [4, 4], [0, 4], [1, 1], [3, 1], [3, 3], [1, 3]]
+    yield {"vertices": square, "segments": [[0, 1], [1, 2], [2, 3], [3, 0]], "segment_markers": [5, 6, 7, 8]}
+    yield {"vertices": square, "segments": [[3, 0], [2, 3], [1, 2], [0, 1]], "segment_markers": [5, 6, 7, 8]}
+    # the bug-2 case: hull vertices of -c whose segments have marker 0 (no closed
+    # boundary: only with -c, see the test)
+    yield {"open": True, "vertices": [[96, 18], [96, 81], [31, 38], [15, 84], [16, 38]], "segments": [[4, 3], [2, 3], [3, 0]]}
+    # a vertex touched by three segments; 0-marker segments inside and on the boundary
+    yield {"vertices": square + [[0.5, 0.5]], "segments": [[0, 4], [0, 1], [1, 2], [2, 3], [3, 0]],
+           "segment_markers": [7, 0, 6, 0, 0]}
+    yield {"vertices": square + [[0.5, 0.5]], "segments": [[0, 1], [1, 2], [2, 3], [3, 0], [0, 4]],
+           "segment_markers": [0, 6, 0, 0, 7], "vertex_markers": [0, 0, 0, 9, 0]}
+    # a hole with a dangling segment inside it (carved, its ends keep its marker)
+    yield {"vertices": ring + [[2, 2]], "segments": [[4, 8], [4, 5], [5, 6], [6, 7], [7, 4], [0, 1], [1, 2], [2, 3],
+                                                     [3, 0]],
+           "segment_markers": [9, 2, 2, 2, 2, 3, 3, 3, 3], "holes": [[2.5, 1.5]]}
+    # a segment outside the domain; 0-marker hull segments around a carved wedge
+    yield {"vertices": square + [[2, 2]], "segments": [[2, 4], [0, 1], [1, 2], [2, 3], [3, 0]],
+           "segment_markers": [7, 3, 3, 3, 3]}
+    yield {"vertices": square + [[2, 0.5]], "segments": [[0, 1], [1, 2], [2, 3], [3, 0], [1, 4], [4, 2]],
+           "segment_markers": [3, 3, 3, 3, 0, 0], "holes": [[1.3, 0.5]]}
+    # crossing segments (the crossing takes the first one's marker)
+    yield {"vertices": ring, "segments": [[4, 6], [5, 7], [0, 1], [1, 2], [2, 3], [3, 0]],
+           "segment_markers": [4, 5, 1, 2, 3, 0]}
+    yield {"vertices": ring, "segments": [[4, 6], [5, 7], [0, 1], [1, 2], [2, 3], [3, 0]],
+           "segment_markers": [0, 5, 1, 2, 3, 0]}
+    rng = np.random.default_rng(7)
+    for _ in range(6):  # random polygons with a hole, random markers and segment order
+        k, h = int(rng.integers(4, 8)), int(rng.integers(3, 6))
+        outer = np.linspace(0, 2 * np.pi, k, endpoint=False) + rng.uniform(0, 0.5, k)
+        inner = np.linspace(0, 2 * np.pi, h, endpoint=False) + rng.uniform(0, 0.5, h)
+        r_out, r_in = rng.uniform(6, 10, k), rng.uniform(1.5, 3, h)
+        pts = np.vstack([np.column_stack([r_out * np.cos(outer), r_out * np.sin(outer)]),
+                         np.column_stack([r_in * np.cos(inner), r_in * np.sin(inner)])]).round(3)
+        segs = [[i, (i + 1) % k] for i in range(k)] + [[k + i, k + (i + 1) % h] for i in range(h)]
+        segs += [[0, k], [k // 2, k + h // 2]]  # spokes: vertices touched by three segments
+        segs = [segs[i] for i in rng.permutation(len(segs))]
+        yield {"vertices": pts, "segments": segs, "segment_markers": rng.integers(0, 5, len(segs)),
+               "holes": [[0.0, 0.0]]}
+
+
+@pytest.mark.parametrize("opts", ["p", "pc", "pD", "pY", "pq", "pcq", "pqD", "pqY", "pcq6.1", "pq30a0.5"])
+def test_vertex_markers_match_pypi_where_segments_meet(opts):
+    for d in _marker_cases():
+        if d.pop("open", False) and "c" not in opts:
+            continue  # an empty mesh: Triangle's markers there depend on its carving order
+        want, got = pypi.triangulate(d, opts), compat.triangulate(d, opts)
+        n = len(d["vertices"])
+        wm, gm = want["vertex_markers"].ravel(), got["vertex_markers"].ravel()
+        if "q" in opts or "D" in opts:  # Steiner points may differ: the input vertices'
+            np.testing.assert_array_equal(gm[:n], wm[:n], err_msg=f"{opts} {d}")
+            continue
+        # no Steiner points but crossings: all of them, matched by coordinates
+        assert len(got["vertices"]) == len(want["vertices"]), (opts, d)
+        dist = np.abs(want["vertices"][:, None, :] - got["vertices"][None, :, :]).sum(-1)
+        assert (dist.min(1) < 1e-9).all(), (opts, d)
+        np.testing.assert_array_equal(gm[dist.argmin(1)], wm, err_msg=f"{opts} {d}")

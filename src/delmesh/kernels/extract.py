@@ -13,6 +13,7 @@ from .trimesh import DEAD, is_ghost, next_edge, triangle_of
 # Grid, int32 for PyPI triangle's arrays)
 INDEX_INT64 = np.zeros(0, dtype=np.int64)
 INDEX_INT32 = np.zeros(0, dtype=np.int32)
+HELPER = -(2**62)  # inputs.HELPER_MARKER: -r's scaffolding edges, no marker of their own
 
 
 @kernel
@@ -150,9 +151,12 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker
     order, rather than from new_id at random); vertices relabelled as there.
     ``marker_of_id[id]`` is the input marker of segment id (id 0: no segment, marker 0).
     Markers: an edge on the mesh boundary whose marker is 0 gets 1. Vertex markers
-    (``point_markers``, output numbering, updated in place): a nonzero input marker is
-    kept; otherwise a vertex on a boundary face takes its marker, faces with a nonzero
-    input marker taking precedence.
+    (``point_markers``, output numbering, updated in place; the input vertices and
+    crossings already hold segment_vertex_markers' verdict): a vertex whose marker is
+    still 0 (a Steiner point) takes the marker of the segment it lies on (the smallest
+    id, i.e. first in input order, if several); one still 0 after that and on a
+    boundary face whose marker is 1 by default (a 0-marker segment on the mesh boundary,
+    a -c hull edge) gets 1, as Triangle's carving and -c give it.
 
     Returns bfaces (k, 2) (oriented with a live triangle on the left, or with
     domain_on_right on its right as Triangle lists segments) and markers (k,), of
@@ -177,6 +181,7 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker
     markers = np.empty(count, dtype=point_markers.dtype)
     first = 1 if domain_on_right else 0
     explicit = np.zeros(count, dtype=np.bool_)
+    face_id = np.zeros(count, dtype=np.int64)
     j = 0
     for t in range(new_id.shape[0]):
         i = new_id[t]
@@ -189,26 +194,70 @@ def boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker
             bfaces[j, first] = _label(order, tri_vertex[e])
             bfaces[j, 1 - first] = _label(order, tri_vertex[3 * t + (k + 1) % 3])
             m = marker_of_id[edge_mark[e]]
-            explicit[j] = m != 0
+            face_id[j] = edge_mark[e]
+            explicit[j] = m != 0 and m != HELPER
             if m == 0 and neighbors[i, (k + 2) % 3] < 0:
                 m = 1
             markers[j] = m
             j += 1
     given = point_markers != 0
-    for rank in range(2):  # default markers first, then explicit ones overwrite
-        for i in range(count):
-            if explicit[i] == (rank == 1):
-                for k in range(2):
-                    v = bfaces[i, k]
-                    if not given[v]:
-                        point_markers[v] = markers[i]
+    best = np.zeros(point_markers.shape[0], dtype=np.int64)  # smallest segment id so far
+    for i in range(count):  # segments with a marker, the first in input order winning
+        if explicit[i]:
+            for k in range(2):
+                v = bfaces[i, k]
+                if not given[v] and (best[v] == 0 or face_id[i] < best[v]):
+                    best[v] = face_id[i]
+                    point_markers[v] = markers[i]
+    for i in range(count):  # then the default 1 of the boundary (never a 0 over it)
+        if not explicit[i] and markers[i] != 0 and markers[i] != HELPER:
+            for k in range(2):
+                v = bfaces[i, k]
+                if point_markers[v] == 0:
+                    point_markers[v] = markers[i]
     return bfaces, markers
+
+
+@kernel
+def segment_vertex_markers(tri_vertex, twin, edge_mark, n_tri, n_points, seg_markers, alive):
+    """Triangle's vertex markers from the segments, before carving (Triangle marks
+    vertices as it inserts segments, so a carved segment's ends keep its marker):
+    (n_points,) int64 in internal numbering. A vertex on a segment (an end, a vertex it
+    passes through, a crossing) takes the marker of the first such segment in input order
+    (segment id i + 1 is the i-th kept input row, ids in input order; -c's hull segments
+    follow them) whose marker is nonzero; a vertex still 0 on a constrained edge with a
+    carved or ghost triangle on a side (-c's hull, a 0-marker segment that carving
+    reaches, which Triangle's carving marks 1) gets 1. seg_markers (s,) int64: the
+    marker of segment id i + 1 (HELPER: none); alive (n_tri,) bool: carving's verdict."""
+    out = np.zeros(n_points, dtype=np.int64)
+    best = np.zeros(n_points, dtype=np.int64)
+    for e in range(3 * n_tri):
+        a = tri_vertex[e]
+        if a < 0 or tri_vertex[3 * triangle_of(e)] == DEAD:
+            continue
+        s = edge_mark[e]
+        if s <= 0 or s > seg_markers.shape[0]:
+            continue
+        m = seg_markers[s - 1]
+        if m == 0 or m == HELPER:
+            continue
+        if best[a] == 0 or s < best[a]:
+            best[a] = s
+            out[a] = m
+    for e in range(3 * n_tri):
+        a = tri_vertex[e]
+        if a < 0 or tri_vertex[3 * triangle_of(e)] == DEAD or edge_mark[e] == 0:
+            continue
+        t, u = triangle_of(e), triangle_of(twin[e])
+        if out[a] == 0 and (is_ghost(tri_vertex, t) or is_ghost(tri_vertex, u) or not alive[t] or not alive[u]):
+            out[a] = 1
+    return out
 
 
 @kernel
 def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, region_attr,
                  segment_markers, input_points, input_markers, points, attributes, index_prototype,
-                 domain_on_right):
+                 domain_on_right, early_markers):
     """Everything a carved (and refined) mesh hands to the Grid, in one call.
 
     Internal vertex i < n = len(order) is output vertex order[i], later ones keep their
@@ -218,7 +267,8 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
     points (>= n_points, 2) and attributes (>= n_points, na) float64 in internal
     numbering (the vertices past n added by the mesher). index_prototype (0,) int64 or
     int32: the dtype of the index and marker results; domain_on_right: bfaces as Triangle
-    lists segments (see boundary_faces).
+    lists segments (see boundary_faces); early_markers (k <= n_points,) int64 internal
+    numbering: segment_vertex_markers' verdict for the first k vertices.
 
     Returns triangles (m, 3), neighbors (m, 3), triangle regions (m,) float64, bfaces
     (k, 2) and their markers (k,) (see boundary_faces), and in output numbering the
@@ -237,6 +287,10 @@ def extract_mesh(tri_vertex, twin, edge_mark, n_tri, keep, order, n_points, regi
     marker_of_id[1:] = segment_markers
     point_markers = np.zeros(n_points, dtype=index_prototype.dtype)
     point_markers[:n] = input_markers
+    for i in range(min(early_markers.shape[0], n_points)):  # the segments' verdict (segment_vertex_markers)
+        v = order[i] if i < n else i
+        if point_markers[v] == 0:
+            point_markers[v] = early_markers[i]
     bfaces, markers = boundary_faces(tri_vertex, twin, edge_mark, new_id, neighbors, order, marker_of_id,
                                      point_markers, domain_on_right)
     out_points = np.empty((n_points, 2))

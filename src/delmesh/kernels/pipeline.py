@@ -18,7 +18,7 @@ from .carve import ALIVE, HOLE, IN_DOMAIN, carve_domain, constrain_hull
 from .constrain import OK, build_vertex_edge, find_edge, triangulate_pslg
 from .delaunay import triangulate_in_hilbert_order
 from .extract import (duplicates_in_caller_order, extract_mesh, hull_in_caller_order, number_kept_triangles,
-                      triangles_and_neighbors)
+                      segment_vertex_markers, triangles_and_neighbors)
 from .inputs import INPUT_OK, input_status
 from .integrity import OK as OK_CHECK
 from .integrity import LOST_INPUT_TRIANGLE, check_halfedges, check_output
@@ -93,7 +93,7 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
     na = point_attributes.shape[1]
     info = np.zeros(N_INFO, dtype=np.int64)
     (order, tv, tw, mk, n_tri, points_all, n_points, state, region_attr, region_area, seg_markers,
-     attrs) = _constrained_and_carved(points, segments, segment_markers, point_attributes, holes, regions, keep_hull,
+     attrs, early_markers) = _constrained_and_carved(points, segments, segment_markers, point_attributes, holes, regions, keep_hull,
                                       ignore_holes, cell_triangles, cell_values, released_segments, validate, info)
     if info[INFO_STAGE] != FINISHED:
         return (info, 0.0, np.full(6, np.nan)) + _nothing(na, index_prototype)
@@ -130,7 +130,8 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
     else:
         keep = _alive(state, n_tri)
     mesh = _extracted_and_checked(tv, tw, mk, n_tri, keep, order, n_points, region_attr, seg_markers, points,
-                                  point_markers, points_all, attrs, index_prototype, domain_on_right, info)
+                                  point_markers, points_all, attrs, index_prototype, domain_on_right, early_markers,
+                                  info)
     if info[INFO_STAGE] != FINISHED:
         return (info, demand, limit_xy) + _nothing(na, index_prototype)
     return (info, demand, limit_xy) + mesh
@@ -138,11 +139,11 @@ def mesh_pslg(points, segments, segment_markers, point_markers, point_attributes
 
 @kernel
 def _extracted_and_checked(tv, tw, mk, n_tri, keep, order, n_points, region_attr, seg_markers, points,
-                           point_markers, points_all, attrs, index_prototype, domain_on_right, info):
+                           point_markers, points_all, attrs, index_prototype, domain_on_right, early_markers, info):
     """extract.extract_mesh's results, checked (integrity.check_output, folds included;
     a failure is recorded in info as STAGE_CHECK after STAGE_EXTRACTION)."""
     mesh = extract_mesh(tv, tw, mk, n_tri, keep, order, n_points, region_attr, seg_markers, points,
-                        point_markers, points_all, attrs, index_prototype, domain_on_right)
+                        point_markers, points_all, attrs, index_prototype, domain_on_right, early_markers)
     _failed_check(info, STAGE_EXTRACTION, check_output(mesh[5], mesh[0], mesh[1], True))
     return mesh
 
@@ -158,13 +159,14 @@ def _constrained_and_carved(points, segments, segment_markers, point_attributes,
     a stage stopped) and returns (order, tri_vertex, twin, edge_mark, n_tri, points
     (cap, 2), n_points, carving's states (n_tri,) int64, region attributes and area
     bounds (n_tri,) float64, segment markers per segment id - 1 (int64), vertex
-    attributes (cap, na) float64); all empty when a stage stopped."""
+    attributes (cap, na) float64, the vertex markers the segments give (n_points,)
+    int64, extract.segment_vertex_markers); all empty when a stage stopped."""
     n = points.shape[0]
     no_int = np.zeros(0, dtype=np.int64)
     no_half = np.zeros(0, dtype=np.int32)
     no_float = np.zeros(0)
     stopped = (no_int, no_half, no_half, no_half, 0, np.zeros((0, 2)), 0, no_int, no_float, no_float, no_int,
-               np.zeros((0, point_attributes.shape[1])))
+               np.zeros((0, point_attributes.shape[1])), no_int)
     status = input_status(points, holes, regions)
     if status != INPUT_OK:
         info[INFO_STAGE] = STAGE_INPUT
@@ -217,7 +219,10 @@ def _constrained_and_carved(points, segments, segment_markers, point_attributes,
         return stopped
     attrs = _internal_attributes(points, point_attributes, segments, order, points_all, n_points, crossing_ids,
                                  seg_index)
-    return (order, tv, tw, mk, n_tri, points_all, n_points, state, region_attr, region_area, seg_markers, attrs)
+    # Triangle marks vertices as it inserts the segments: before carving and refinement
+    early_markers = segment_vertex_markers(tv, tw, mk, n_tri, n_points, seg_markers, _alive(state, n_tri))
+    return (order, tv, tw, mk, n_tri, points_all, n_points, state, region_attr, region_area, seg_markers, attrs,
+            early_markers)
 
 
 @kernel
