@@ -314,9 +314,14 @@ def test_magnitudes_beyond_the_exact_range_are_refused(switches):
     src = pts if not switches else {"vertices": pts, "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
     with pytest.raises(InvalidInputError, match="magnitude"):
         delmesh.triangulate(src, switches)
-    # the same shape at a uniform tiny scale is fine (magnitudes close to each other)
+    # the same shape at a uniform tiny scale is fine (magnitudes close to each other) for
+    # a point set; with segments, within the range their crossings can be computed in
+    # (inputs.EXTENT_MIN: at 1e-200 a crossing underflowed away)
     tiny = pts.copy()
     tiny[4, 0] = 0.5
-    tiny *= 1e-300
-    src = tiny if not switches else {"vertices": tiny, "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
+    scale = 1e-300 if not switches else 1e-140
+    src = tiny * scale if not switches else {"vertices": tiny * scale, "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}
     assert len(delmesh.triangulate(src, switches).cells) == 4
+    if switches:
+        with pytest.raises(InvalidInputError, match="an extent of at least 1e-150"):
+            delmesh.triangulate({"vertices": tiny * 1e-300, "segments": [[0, 1], [1, 2], [2, 3], [3, 0]]}, switches)
