@@ -815,3 +815,28 @@ def test_vertex_markers_match_pypi_where_segments_meet(opts):
         dist = np.abs(want["vertices"][:, None, :] - got["vertices"][None, :, :]).sum(-1)
         assert (dist.min(1) < 1e-9).all(), (opts, d)
         np.testing.assert_array_equal(gm[dist.argmin(1)], wm, err_msg=f"{opts} {d}")
+
+
+@pytest.mark.parametrize("key, rows", [("holes", [[5.0, 5.0]]), ("holes", [[5.0, 5.0], [0.5, 0.5]]),
+                                        ("regions", [[3.0, 3.0, 7.0, 0.1], [0.25, 0.5, 2.0, 0.1]])])
+def test_a_hole_or_region_outside_the_domain_is_ignored_as_pypi_triangle_does(key, rows):
+    """PyPI triangle ignores a hole or region point outside the domain: the drop-in does
+    too, with a CompatibilityWarning; the native API raises OutsideDomainError."""
+    ring = {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1], [0.4, 0.4], [0.6, 0.4], [0.6, 0.6], [0.4, 0.6]],
+            "segments": [[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7], [7, 4]], key: rows}
+    theirs = pypi.triangulate(ring, "pA")
+    with pytest.warns(delmesh.CompatibilityWarning, match=rf"{key}: {key[:-1]} 0 at .* lies outside the domain: "
+                                                          r"ignored, as PyPI triangle ignores it"):
+        ours = compat.triangulate(ring, "pA")
+    assert sorted(ours) == sorted(theirs)
+    assert len(ours["triangles"]) == len(theirs["triangles"])  # (the ring's CDT is not unique)
+    assert np.array_equal(ours[key], theirs[key])  # the rows as given, the ignored one included
+
+    def area_by_attribute(out):
+        areas = triangle_areas(out["vertices"][out["triangles"]])
+        values = out["triangle_attributes"].ravel() if "triangle_attributes" in out else np.zeros(len(areas))
+        return {v: round(float(areas[values == v].sum()), 12) for v in np.unique(values)}
+    assert area_by_attribute(ours) == area_by_attribute(theirs)
+    with pytest.raises(delmesh.OutsideDomainError, match="lies outside the domain") as caught:
+        delmesh.triangulate(ring, "pA")
+    assert (caught.value.kind, caught.value.index) == (key[:-1], 0)

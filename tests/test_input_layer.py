@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 import delmesh
-from delmesh import DegenerateInputError, DuplicatePointsWarning, EmptyDomainError, Geometry, InvalidInputError
+from delmesh import (DegenerateInputError, DuplicatePointsWarning, EmptyDomainError, Geometry, InvalidInputError,
+                     OutsideDomainError)
 from delmesh import cli
 from delmesh.compat import triangle as compat
 from delmesh.io import meshio_io, skfem_io
@@ -119,9 +120,11 @@ BAD = {
                     lambda g: g.add_hole(np.nan, 0.5)),
     "holes of 3 columns": Bad(square(holes=[[0.5, 0.5, 0.5]]), "p", InvalidInputError,
                               "holes: expected shape (h, 2), got (1, 3)", PSLG),
-    "hole outside the domain": Bad(square(holes=[[5.0, 5.0]]), "p", InvalidInputError,
+    # (the PyPI triangle drop-in ignores it, as PyPI triangle does: test_compat)
+    "hole outside the domain": Bad(square(holes=[[5.0, 5.0]]), "p", OutsideDomainError,
                                    "holes: hole 0 at (5.0, 5.0) lies outside the domain",
-                                   PSLG + ("Geometry.add", "cli"), lambda g: g.add_hole(5, 5)),
+                                   ("triangulate(dict)", "Geometry.from_dict", "Geometry.add", "cli"),
+                                   lambda g: g.add_hole(5, 5)),
     # regions: all four values of a row
     "nan regional attribute": Bad(square(regions=[[0.5, 0.5, np.nan, 0.1]]), "pqA", InvalidInputError,
                                   "regions: region 0 has a non-finite attribute nan", PSLG + ("Geometry.add",),

@@ -18,6 +18,7 @@ from .errors import (
     InvalidInputError,
     MeshCheckWarning,
     OptionsError,
+    OutsideDomainError,
     TriangleFileError,
 )
 
@@ -92,6 +93,7 @@ __all__ = [
     "MeshCheckWarning",
     "Options",
     "OptionsError",
+    "OutsideDomainError",
     "TriangleFileError",
     "Voronoi",
     "convex_hull",

@@ -20,6 +20,17 @@ class EmptyDomainError(InvalidInputError):
     triangle drop-in turns this into a result without triangles, as PyPI triangle does."""
 
 
+class OutsideDomainError(InvalidInputError):
+    """A hole or region point lies outside the domain. ``kind`` is "hole" or "region",
+    ``index`` its row. The PyPI triangle drop-in ignores such a point with a warning, as
+    PyPI triangle does."""
+
+    def __init__(self, message: str, kind: str, index: int):
+        super().__init__(message)
+        self.kind = kind
+        self.index = index
+
+
 class TriangleFileError(DelmeshError, ValueError):
     """A malformed Triangle file; the message names the file and the line."""
 

@@ -50,7 +50,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .errors import DegenerateInputError, EmptyDomainError, InternalError, InvalidInputError
+from .errors import DegenerateInputError, EmptyDomainError, InternalError, InvalidInputError, OutsideDomainError
 from .kernels import carve as _carve
 from .kernels import integrity as _integrity
 from .kernels import pipeline as _pipeline
@@ -740,7 +740,7 @@ def _raise_for_carving(code: int, which: int, holes_: np.ndarray, regions_: np.n
     x, y = (holes_ if kind == "hole" else regions_)[i, :2]
     if code in (_carve.OUTSIDE_HULL, _carve.IN_EXTERIOR):
         where = "" if code == _carve.OUTSIDE_HULL else " (in the exterior)"
-        raise InvalidInputError(f"{kind}s: {kind} {i} at ({x}, {y}) lies outside the domain{where}")
+        raise OutsideDomainError(f"{kind}s: {kind} {i} at ({x}, {y}) lies outside the domain{where}", kind, i)
     if code == _carve.ON_SEGMENT:
         raise InvalidInputError(f"{kind}s: {kind} {i} at ({x}, {y}) lies on a segment; move it inside")
     if code == _carve.ON_A_VERTEX:

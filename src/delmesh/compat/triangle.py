@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from .. import inputs, mesher
-from ..errors import EmptyDomainError, TriangleFileError
+from ..errors import CompatibilityWarning, EmptyDomainError, OutsideDomainError, TriangleFileError
 from ..grid import edge_table
 from ..io import triangle_files as tf
 from ..triangulation import triangulate_points
@@ -102,11 +102,20 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
     # triangle's int32 layout, saving an astype call per array. Not for -o2 and -e, which
     # work on the Grid's layout below.)
     fast = options.order == 1 and not options.edges
-    try:
-        mesh, _ = mesher.mesh(tri, options, with_report=False, triangle_layout=fast)
-    except EmptyDomainError as exc:
-        warnings.warn(f"the result has no triangles: {exc}", EmptyMeshWarning, stacklevel=2)
-        return _without_triangles(tri, options)
+    given = tri  # (the output repeats the holes and regions as given)
+    while True:
+        try:
+            mesh, _ = mesher.mesh(tri, options, with_report=False, triangle_layout=fast)
+            break
+        except OutsideDomainError as exc:
+            # PyPI triangle ignores a hole or region point outside the domain: so does the
+            # drop-in, saying so (the native API raises)
+            warnings.warn(f"{exc}: ignored, as PyPI triangle ignores it", CompatibilityWarning, stacklevel=2)
+            tri = _without_row(tri, exc.kind + "s", exc.index)
+        except EmptyDomainError as exc:
+            warnings.warn(f"the result has no triangles: {exc}", EmptyMeshWarning, stacklevel=2)
+            return _without_triangles(given, options)
+    tri = given
     points, cells = mesh.points, mesh.cells
     # int32 cells: the arrays are in that layout (see mesher.mesh; mesher._finish keeps
     # -j's renumbering in the cells' dtype for this)
@@ -152,6 +161,12 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
         if not options.no_boundary_markers:
             out["edge_markers"] = _col32(edge_markers)
     return out
+
+
+def _without_row(tri: dict[str, Any], key: str, row: int) -> dict[str, Any]:
+    """A copy of the input dict whose table ``key`` (holes, regions) lacks ``row``."""
+    table = np.asarray(tri[key], dtype=np.float64)
+    return {**tri, key: np.delete(table.reshape(len(table), -1), row, axis=0)}
 
 
 def _carry_triangle_attributes(tri: dict[str, Any], options) -> tuple[dict[str, Any], Any, np.ndarray | None]:
