@@ -840,3 +840,18 @@ def test_a_hole_or_region_outside_the_domain_is_ignored_as_pypi_triangle_does(ke
     with pytest.raises(delmesh.OutsideDomainError, match="lies outside the domain") as caught:
         delmesh.triangulate(ring, "pA")
     assert (caught.value.kind, caught.value.index) == (key[:-1], 0)
+
+
+def test_segment_markers_without_segments_are_ignored_as_pypi_triangle_does():
+    """PyPI triangle ignores segment_markers when there are no segments; the drop-in does
+    too, with a CompatibilityWarning (it raised InvalidInputError); the native API still
+    refuses them."""
+    d = {"vertices": np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float), "segment_markers": [1, 2, 3, 4]}
+    theirs = pypi.triangulate(d, "")
+    with pytest.warns(delmesh.CompatibilityWarning, match="segment_markers without segments: ignored"):
+        ours = compat.triangulate(d, "")
+    assert sorted(ours) == sorted(theirs)
+    assert len(ours["triangles"]) == len(theirs["triangles"]) == 2
+    assert np.array_equal(ours["vertex_markers"], theirs["vertex_markers"])
+    with pytest.raises(delmesh.InvalidInputError, match="segment_markers"):
+        delmesh.triangulate(d, "")

@@ -98,9 +98,11 @@ BAD = {
                                   "vertex_markers: expected shape (4,) or (4, 1), got (1,)", PSLG),
     "nan vertex attribute": Bad(square(vertex_attributes=[[1.0], [np.nan], [2.0], [3.0]]), "p", InvalidInputError,
                                 "vertex_attributes: vertex 1 has a non-finite value nan", PSLG),
+    # (the PyPI triangle drop-in ignores them, as PyPI triangle does: test_compat)
     "segment markers without segments": Bad({"vertices": SQUARE.copy(), "segment_markers": [1]}, "p",
                                             InvalidInputError,
-                                            "segment_markers: expected shape (0,) or (0, 1), got (1,)", PSLG),
+                                            "segment_markers: expected shape (0,) or (0, 1), got (1,)",
+                                            ("triangulate(dict)", "Geometry.from_dict")),
     "too many segment markers": Bad(square(segment_markers=[1, 2, 3, 4, 5]), "p", InvalidInputError,
                                     "segment_markers: expected shape (4,) or (4, 1), got (5,)", PSLG),
     # segments

@@ -92,6 +92,12 @@ def triangulate(tri: dict[str, Any], opts: str = "") -> dict[str, np.ndarray]:
     ((16, 3), 'int32', (13, 1))
     """
     options = mesher.make_options(opts)
+    if isinstance(tri, dict) and tri.get("segment_markers") is not None and tri.get("segments") is None:
+        # PyPI triangle ignores markers of segments that are not there: so does the drop-in,
+        # saying so (the native API refuses them)
+        warnings.warn("segment_markers without segments: ignored, as PyPI triangle ignores them",
+                      CompatibilityWarning, stacklevel=2)
+        tri = {key: value for key, value in tri.items() if key != "segment_markers"}
     carried = None
     if options.refine:
         tri, options, carried = _carry_triangle_attributes(tri, options)
