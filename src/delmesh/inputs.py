@@ -550,8 +550,9 @@ def read_mesh(source: Any, keep_interfaces: bool = True) -> PSLG:
     # A vertex at the same place as an earlier one (Triangle's outputs keep duplicate
     # input vertices, unused) is that vertex: the mesher keeps the first of them only,
     # so the triangles and segments that use a later copy are read as using the first.
-    first = _first_copies(points)
-    if first is not None:
+    duplicate_of = first_occurrences(points)
+    if (duplicate_of >= 0).any():
+        first = np.where(duplicate_of >= 0, duplicate_of, np.arange(n))
         triangles, segments = first[triangles], first[segments]
     # (exactly: a sliver refinement made is counterclockwise, and its rounded area may be 0)
     bad = np.flatnonzero(cell_orientations(points, triangles) <= 0)
@@ -588,23 +589,6 @@ def read_mesh(source: Any, keep_interfaces: bool = True) -> PSLG:
     released = (len(segments) + kept.sum() + np.arange(releasable.sum())).astype(np.int64)
     return PSLG(points, base.point_markers, base.point_attributes, all_segments, all_markers, base.holes,
                 _NO_REGIONS, triangles, np.column_stack([attr_col, area_col]), released)
-
-
-def _first_copies(points: np.ndarray) -> np.ndarray | None:
-    """(n,) int64: for each point, the first point at the same coordinates (itself if
-    none is earlier); None when all are distinct."""
-    order = np.lexsort((points[:, 1], points[:, 0]))
-    ordered = points[order]
-    new_group = np.ones(len(points), dtype=bool)
-    new_group[1:] = np.any(ordered[1:] != ordered[:-1], axis=1)
-    if new_group.all():
-        return None
-    group = np.cumsum(new_group) - 1
-    lowest = np.full(int(group[-1]) + 1, len(points), dtype=np.int64)
-    np.minimum.at(lowest, group, order)
-    first = np.empty(len(points), dtype=np.int64)
-    first[order] = lowest[group]
-    return first
 
 
 # --------------------------------------------------------------------------
